@@ -216,6 +216,10 @@ def slave_class(spec: FmuSpec, make_core: Callable, load: Callable[[str], Any],
                 self._register(port.name, "Real", port.causality, port.description)
             for par in spec.parameters:
                 self._register(par.name, par.kind, "parameter", par.description)
+            # value reference -> (name, causality) of the Real variables, for the lean
+            # get_real/set_real below (pythonfmu's generic ones cost ~1 µs per variable)
+            self._real_vrs = {vr: (v.name, v.causality.name)
+                              for vr, v in self.vars.items() if isinstance(v, variables.Real)}
 
         # -- variables ---------------------------------------------------------------------
         def _register(self, name, kind, causality, description):
@@ -256,6 +260,34 @@ def slave_class(spec: FmuSpec, make_core: Callable, load: Callable[[str], Any],
                     self._store_outputs(self._core.outputs_for(inputs))
                     self._dirty = False
             return self._values[name]
+
+        def get_real(self, vrs):
+            # same contract as Fmi2Slave.get_real: values in order, TypeError for a non-Real
+            values, table = self._values, self._real_vrs
+            out = []
+            for vr in vrs:
+                entry = table.get(vr)
+                if entry is None:
+                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+                name, causality = entry
+                out.append(self._get_output(name) if causality == "output" else
+                           float(values[name]))
+            return out
+
+        def set_real(self, vrs, vals):
+            values, table = self._values, self._real_vrs
+            for vr, value in zip(vrs, vals):
+                entry = table.get(vr)
+                if entry is None:
+                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+                name, causality = entry
+                if causality == "input":
+                    values[name] = value
+                    self._dirty = True
+                elif causality == "parameter":
+                    self._set_parameter(name, value)
+                else:
+                    raise TypeError(f"{spec.name}: output '{name}' cannot be set")
 
         # -- FMI calls ---------------------------------------------------------------------
         def _fail(self, call, exc, t=None):

@@ -73,6 +73,8 @@ def run_scenario(scenario, out: Path, algorithm=None, dt=None, stop_time=None,
         changes["stop_time"] = stop_time
     if changes:
         system = system.with_settings(**changes)
+    from .postprocess import check_report
+    check_report(system)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "timeseries.csv"

@@ -9,6 +9,18 @@ from __future__ import annotations
 from pathlib import Path
 
 
+def check_report(system) -> None:
+    """Check the [report] section before a run, so that a typo costs no simulation."""
+    kind = (system.extras or {}).get("report", {}).get("kind")
+    if kind == "pantograph-catenary":
+        from .report import check_config
+        check_config(system)
+    elif kind:
+        from .errors import ScenarioError
+        raise ScenarioError(f"{system.source}: 'report.kind' = {kind!r} is unknown "
+                            "(known: 'pantograph-catenary')")
+
+
 def postprocess(system, csv_path: Path, out: Path, stats: dict | None = None) -> dict:
     report = system.extras.get("report", {}) if system.extras else {}
     kind = report.get("kind")

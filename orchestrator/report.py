@@ -13,7 +13,9 @@ provides them can be reported on, whatever its variable names)::
     analysis_section_m = [240.0, 360.0]        # the two central spans
     supports_m = [0.0, 60.0, ...]              # or: first_support_m + span_length_m + n_spans
     cutoff_Hz = 20.0
-    criteria = "en50367"                       # or "en50318" (with speed_kmh = 250 / 300)
+    criteria = "en50367"                       # or "ranges": acceptance ranges given here,
+    ranges = { mean_contact_force_N = [110.0, 120.0], ... }   # summary key = [low, high]
+                                               # (e.g. the EN 50318 reference case's table)
     speed_kmh = 160.0
     track = ["vehicle.z_irr_left", "vehicle.z_irr_right"]   # optional
     frame = ["vehicle.z_base", "vehicle.phi_base"]          # optional
@@ -36,20 +38,8 @@ from .quality import FIGURES, en50367_checks, lowpass, quality_figures, uniform_
 
 REPORT_KEYS = {"kind", "position", "force", "head", "wire", "uplifts", "analysis_section_m",
                "supports_m", "first_support_m", "span_length_m", "n_spans", "cutoff_Hz",
-               "criteria", "speed_kmh", "track", "frame", "title", "characteristics"}
-
-# EN 50318:2002 acceptance ranges ([P1] Table III, as in models/catenary_fe/data)
-EN50318_RANGES = {
-    250.0: {"mean_contact_force_N": (110.0, 120.0), "std_contact_force_N": (26.0, 31.0),
-            "statistical_max_N": (190.0, 210.0), "statistical_min_N": (20.0, 40.0),
-            "actual_max_N": (175.0, 210.0), "actual_min_N": (50.0, 75.0),
-            "max_uplift_at_support_m": (0.048, 0.055), "contact_loss_percent": (0.0, 0.0)},
-    300.0: {"mean_contact_force_N": (110.0, 120.0), "std_contact_force_N": (32.0, 40.0),
-            "statistical_max_N": (210.0, 230.0), "statistical_min_N": (-5.0, 20.0),
-            "actual_max_N": (190.0, 225.0), "actual_min_N": (30.0, 55.0),
-            "max_uplift_at_support_m": (0.055, 0.065), "contact_loss_percent": (0.0, 0.0)},
-}
-
+               "criteria", "ranges", "speed_kmh", "track", "frame", "title",
+               "characteristics"}
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
     path = Path(path)
@@ -97,19 +87,36 @@ def evaluate(system, data: dict[str, np.ndarray]) -> dict:
                            uplifts, section, float(cfg.get("cutoff_Hz", 20.0)))
 
 
-def criteria_rows(cfg, q) -> list[dict]:
+def check_config(system) -> None:
+    """Refuse a bad [report] section before the run (keys, criteria, ranges)."""
+    cfg = _config(system)
+    criteria_rows(cfg, {k: 0.0 for k in FIGURES}, system.source, check_only=True)
+
+
+def criteria_rows(cfg, q, source="scenario", check_only=False) -> list[dict]:
+    """The criteria table: the EN 50367 limits of the study, or the scenario's own ranges."""
     kind = cfg.get("criteria", "en50367")
     if kind == "en50367":
-        return en50367_checks(q)
-    if kind == "en50318":
-        speed = float(cfg.get("speed_kmh", 0.0))
-        if speed not in EN50318_RANGES:
-            raise ScenarioError(f"'report.speed_kmh' = {speed}: EN 50318 ranges exist for "
-                                f"{sorted(EN50318_RANGES)} km/h")
-        return [{"criterion": k, "value": q[k], "limit": f"{lo}–{hi}",
-                 "pass": bool(lo - 1e-12 <= q[k] <= hi + 1e-12)}
-                for k, (lo, hi) in EN50318_RANGES[speed].items()]
-    raise ScenarioError(f"'report.criteria' = {kind!r}: use 'en50367' or 'en50318'")
+        return [] if check_only else en50367_checks(q)
+    if kind == "ranges":
+        ranges = cfg.get("ranges")
+        if not isinstance(ranges, dict) or not ranges:
+            raise ScenarioError(f"{source}: 'report.criteria' = \"ranges\" needs a table "
+                                "'report.ranges' of summary key = [low, high]")
+        rows = []
+        for key, rng in ranges.items():
+            if key not in q:
+                raise ScenarioError(f"{source}: 'report.ranges.{key}' is not a quality figure"
+                                    f"{did_you_mean(key, q, 'report.ranges.')}")
+            if not (isinstance(rng, (list, tuple)) and len(rng) == 2
+                    and all(isinstance(v, (int, float)) for v in rng) and rng[0] <= rng[1]):
+                raise ScenarioError(f"{source}: 'report.ranges.{key}' = {rng!r} must be "
+                                    "[low, high] with low <= high")
+            lo, hi = float(rng[0]), float(rng[1])
+            rows.append({"criterion": key, "value": q[key], "limit": f"{lo:g}–{hi:g}",
+                         "pass": bool(lo - 1e-12 <= q[key] <= hi + 1e-12)})
+        return rows
+    raise ScenarioError(f"{source}: 'report.criteria' = {kind!r}: use 'en50367' or 'ranges'")
 
 
 def _plots(system, cfg, data, q, out: Path) -> list[tuple[str, Path]]:
@@ -246,7 +253,7 @@ def pantograph_catenary_report(system, csv_path: Path, out: Path, stats: dict | 
     cfg = _config(system)
     data = read_csv(csv_path)
     q = evaluate(system, data)
-    rows = criteria_rows(cfg, q)
+    rows = criteria_rows(cfg, q, system.source)
     plots = _plots(system, cfg, data, q, Path(out))
     summary = {**q, "criteria": rows, "all_criteria_pass": all(r["pass"] for r in rows)}
     write_report(Path(out), cfg.get("title", system.name), {**(stats or {}), **summary}, rows,
@@ -254,4 +261,4 @@ def pantograph_catenary_report(system, csv_path: Path, out: Path, stats: dict | 
     return summary
 
 
-__all__ = ["FIGURES", "evaluate", "pantograph_catenary_report", "read_csv", "EN50318_RANGES"]
+__all__ = ["FIGURES", "evaluate", "pantograph_catenary_report", "read_csv"]

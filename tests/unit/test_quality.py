@@ -47,3 +47,30 @@ def test_en50367_criteria():
     rows = {r["criterion"].split(" [")[0]: r["pass"] for r in en50367_checks(q)}
     assert rows["pantograph vertical amplitude"] is False
     assert all(v for k, v in rows.items() if k != "pantograph vertical amplitude")
+
+
+def test_acceptance_ranges_from_the_scenario():
+    from orchestrator.report import criteria_rows
+    q = {"mean_contact_force_N": 118.2, "std_contact_force_N": 31.5, "contact_loss_percent": 0.0}
+    cfg = {"criteria": "ranges", "ranges": {"mean_contact_force_N": [110.0, 120.0],
+                                            "std_contact_force_N": [26.0, 31.0],
+                                            "contact_loss_percent": [0.0, 0.0]}}
+    rows = {r["criterion"]: r["pass"] for r in criteria_rows(cfg, q)}
+    assert rows == {"mean_contact_force_N": True, "std_contact_force_N": False,
+                    "contact_loss_percent": True}
+
+
+@pytest.mark.parametrize("ranges, words", [
+    ({"mean_contact_force": [110.0, 120.0]}, ["report.ranges.mean_contact_force",
+                                              "mean_contact_force_N", "my.toml"]),
+    ({"mean_contact_force_N": [120.0, 110.0]}, ["report.ranges.mean_contact_force_N", "low"]),
+    ({}, ["report.ranges", "my.toml"]),
+])
+def test_bad_acceptance_ranges_are_named(ranges, words):
+    from orchestrator.errors import ScenarioError
+    from orchestrator.report import criteria_rows
+    from orchestrator.quality import FIGURES
+    with pytest.raises(ScenarioError) as err:
+        criteria_rows({"criteria": "ranges", "ranges": ranges}, dict.fromkeys(FIGURES, 0.0),
+                      "my.toml")
+    assert all(w in str(err.value) for w in words)
