@@ -211,8 +211,9 @@ class Execution:
             return   # a multi-rate slave takes its inputs at its own macro points only
         if len(self.in_src[k]):
             np.take(u, self.in_src[k], out=self.in_buf[k])
-            if self.in_bounded[k]:
-                np.clip(self.in_buf[k], self.in_lo[k], self.in_hi[k], out=self.in_buf[k])
+            if self.in_bounded[k]:   # (ufuncs: np.clip's wrapper costs more than both)
+                np.maximum(self.in_buf[k], self.in_lo[k], out=self.in_buf[k])
+                np.minimum(self.in_buf[k], self.in_hi[k], out=self.in_buf[k])
             self.slaves[k].set_real(self.in_vrs[k], self.in_buf[k])
 
     def read_outputs(self, k: int) -> None:
@@ -387,7 +388,8 @@ class Execution:
         self.stats.steps += 1
         t_new = to_seconds(t_ticks + dt_ticks)
         self.history.push(t_new, self.y_new)
-        np.maximum(self._scale, np.abs(self.y_new), out=self._scale)
+        if rejection:   # the running magnitude only scales the rejection's error estimate
+            np.maximum(self._scale, np.abs(self.y_new), out=self._scale)
         self.t_ticks = t_ticks + dt_ticks
         self._record(t_new)
 

@@ -216,7 +216,9 @@ class FmuSlave(Slave):
         buf = self._buffers.get(key)
         if buf is None or buf[0] is not vrs:
             n = len(vrs)
-            buf = (vrs, (c_uint * n)(*vrs.tolist()), (c_double * n)(), n)
+            cval = (c_double * n)()
+            # (the numpy view of the ctypes array copies values in and out without a list)
+            buf = (vrs, (c_uint * n)(*vrs.tolist()), cval, n, np.ctypeslib.as_array(cval))
             self._buffers[key] = buf
         return buf
 
@@ -229,8 +231,8 @@ class FmuSlave(Slave):
                           self.log[n_log:] or self.log[-5:])
 
     def set_real(self, vrs: np.ndarray, values: np.ndarray) -> None:
-        _, cvr, cval, n = self._buffer(vrs)
-        cval[:] = values.tolist()
+        _, cvr, cval, n, view = self._buffer(vrs)
+        view[:] = values
         n_log = len(self.log)
         t0 = _time.perf_counter()
         status = self._raw_set(self._fmu.component, cvr, n, cval)
@@ -239,14 +241,14 @@ class FmuSlave(Slave):
             raise self._status_error("fmi2SetReal", status, n_log)
 
     def get_real(self, vrs: np.ndarray, out: np.ndarray) -> np.ndarray:
-        _, cvr, cval, n = self._buffer(vrs)
+        _, cvr, cval, n, view = self._buffer(vrs)
         n_log = len(self.log)
         t0 = _time.perf_counter()
         status = self._raw_get(self._fmu.component, cvr, n, cval)
         self.wall_time += _time.perf_counter() - t0
         if status > 1:
             raise self._status_error("fmi2GetReal", status, n_log)
-        out[:] = cval
+        out[:] = view
         return out
 
     def do_step(self, t: float, dt: float) -> bool:
