@@ -149,6 +149,14 @@ class Execution:
             rec_idx.append(slot(index[comp], var))
             self.record_names.append(r)
         self.record_idx = np.array(rec_idx, dtype=int)
+        self.stop_idx = None
+        if sysd.simulation.stop_variable:
+            comp, _, var = sysd.simulation.stop_variable.partition(".")
+            v = self.slaves[index[comp]].variables.get(var) if comp in index else None
+            if v is None or v.causality != "output" or v.type != "Real":
+                raise ScenarioError(f"{sysd.source}: 'simulation.stop_when.variable' = "
+                                    f"'{sysd.simulation.stop_variable}' is not a Real output")
+            self.stop_idx = slot(index[comp], var)
         self.keys = keys
         n = len(keys)
         self.y_new = np.zeros(n)
@@ -461,7 +469,7 @@ class Execution:
                 self.initialize()
             n_total = max(1, -(-(self.stop_ticks - self.t_ticks) // self.dt_ticks))
             n = 0
-            while self.t_ticks < self.stop_ticks:
+            while self.t_ticks < self.stop_ticks and not self.stop_condition():
                 self.step()
                 n += 1
                 if progress is not None:
@@ -473,6 +481,13 @@ class Execution:
             self.stats.slave_time_s = {s.name: s.wall_time for s in self.slaves}
             self.close()
         return self.stats
+
+    def stop_condition(self) -> bool:
+        """True once the stop variable has passed its threshold (simulation.stop_when)."""
+        if self.stop_idx is None:
+            return False
+        sim, y = self.system.simulation, self.y_new[self.stop_idx]
+        return bool(y > sim.stop_above if sim.stop_above is not None else y < sim.stop_below)
 
     def close(self) -> None:
         """Close observers (flushing what was recorded) and terminate every slave."""

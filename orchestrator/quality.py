@@ -53,6 +53,11 @@ def quality_figures(t: np.ndarray, x: np.ndarray, force: np.ndarray, z_head: np.
                                     **{f"u{i}": u for i, u in enumerate(uplifts)}}, dt)
         x, force, z_head = s["x"], s["F"], s["z"]
         uplifts = [s[f"u{i}"] for i in range(len(uplifts))]
+    x = np.asarray(x, float)
+    if x.size and not (x.min() <= section[0] and x.max() >= section[1]):
+        raise ValueError(f"the run does not cover the analysis section {list(section)} m: the "
+                         f"pantograph went from {x.min():.6g} to {x.max():.6g} m (lengthen "
+                         "simulation.stop_time or end the run with simulation.stop_when)")
     stats, _, in_section = contact_force_statistics(x, force, dt, section, cutoff)
     z = np.asarray(z_head)[in_section]
     return {

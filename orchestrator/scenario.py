@@ -8,6 +8,8 @@ Format (every key checked; a misspelt key is an error naming the key, the file a
     stop_time = 2.0       # [s]
     dt = 1.0e-3           # communication step [s]
     record_every = 1
+    stop_when = { variable = "mass.x1", above = 0.5 }   # optional: end the run at the first
+                          # communication point past the threshold (or below = ...)
     [algorithm]
     name = "jacobi"       # or "gauss-seidel"
     order = ["mass", "coupling"]   # Gauss-Seidel order
@@ -43,6 +45,7 @@ Paths are relative to the scenario file.
 from __future__ import annotations
 
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +59,8 @@ PROJECT_FMU_DIR = Path(__file__).resolve().parent.parent / "fmus" / "build"
 SCHEMA: dict[str, Any] = {
     "name": str,
     "description": str,
-    "simulation": {"start_time": float, "stop_time": float, "dt": float, "record_every": int},
+    "simulation": {"start_time": float, "stop_time": float, "dt": float, "record_every": int,
+                   "stop_when": {"variable": str, "above": float, "below": float}},
     "algorithm": {
         "name": str, "order": list, "extrapolation": int, "feedthrough": bool,
         "dt_from_time_points": bool,
@@ -164,8 +168,20 @@ def from_dict(data: dict, path: Path) -> SystemDescription:
                 raise ScenarioError(f"{path}: {where}.{key}: unknown component '{comp}'{hint}")
         conns.append(Connection(src, sv, dst, dv))
 
-    sim = Simulation(**{k: (float(v) if k != "record_every" else v)
-                        for k, v in data.get("simulation", {}).items()})
+    simd = dict(data.get("simulation", {}))
+    stop = simd.pop("stop_when", None)
+    sim = Simulation(**{k: (float(v) if k != "record_every" else v) for k, v in simd.items()})
+    if stop is not None:
+        if "variable" not in stop or ("above" in stop) == ("below" in stop):
+            raise ScenarioError(f"{path}: 'simulation.stop_when' needs 'variable' and exactly "
+                                "one of 'above' or 'below'")
+        comp, _ = _split(stop["variable"], path, "simulation.stop_when.variable")
+        if comp not in names:
+            raise ScenarioError(f"{path}: simulation.stop_when.variable: unknown component "
+                                f"'{comp}'{did_you_mean(comp, sorted(names))}")
+        sim = replace(sim, stop_variable=stop["variable"],
+                      stop_above=float(stop["above"]) if "above" in stop else None,
+                      stop_below=float(stop["below"]) if "below" in stop else None)
     if not sim.dt > 0:
         raise ScenarioError(f"{path}: 'simulation.dt' must be > 0, got {sim.dt}")
     if not sim.stop_time > sim.start_time:

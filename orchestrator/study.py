@@ -70,6 +70,14 @@ def load_study(path: str | Path) -> tuple[dict, Path, list[dict]]:
     return data, scenario, runs
 
 
+def summary_row(summary: dict) -> dict:
+    """Status and figures of a finished run ("no figures": it ran, but has no quality figures,
+    e.g. it ended before the analysis section was passed)."""
+    if "report_error" in summary:
+        return {**summary, "status": "no figures", "error": summary["report_error"]}
+    return {**summary, "status": "ok"}
+
+
 def execute_run(scenario: str, overrides: dict, out_dir: str) -> dict:
     """One run, in a fresh Python process (started by the Dask worker).
 
@@ -87,7 +95,7 @@ def execute_run(scenario: str, overrides: dict, out_dir: str) -> dict:
     proc = subprocess.run(cmd, capture_output=True, text=True)
     summary = out / "summary.json"
     if proc.returncode == 0 and summary.is_file():
-        return {"status": "ok", **json.loads(summary.read_text())}
+        return summary_row(json.loads(summary.read_text()))
     lines = proc.stderr.strip().splitlines()
     first = next((i for i, ln in enumerate(lines) if ln.startswith("pcosim: error:")), None)
     message = (" | ".join(lines[first:])[:600] if first is not None else
@@ -121,7 +129,7 @@ def run_study(path: str | Path, out: str | Path, scheduler: str | None = None,
         rid = run_id(ov)
         done = out / "runs" / rid / "summary.json"
         if done.is_file():
-            rows[i] = {"status": "ok", "resumed": True, **json.loads(done.read_text())}
+            rows[i] = {**summary_row(json.loads(done.read_text())), "resumed": True}
         else:
             todo.append((i, rid, ov))
     if todo:

@@ -80,6 +80,12 @@ class Simulation:
     stop_time: float = 1.0
     dt: float = 1.0e-3
     record_every: int = 1                 # record every n-th communication point
+    # stop condition: end the run at the first communication point where the output
+    # ``stop_variable`` ("component.variable") is above ``stop_above`` (or below
+    # ``stop_below``); stop_time stays the upper bound
+    stop_variable: str = ""
+    stop_above: float | None = None
+    stop_below: float | None = None
 
 
 @dataclass(frozen=True)

@@ -73,3 +73,40 @@ def test_extrapolated_inputs_stay_in_the_declared_range():
     assert got["F_contact"] == 0.0          # clipped
     assert got["z_base"] == -5.0            # unbounded inputs untouched
     exe.close()
+
+
+def test_run_ends_at_the_first_point_past_the_stop_threshold():
+    from dataclasses import replace
+    from tests.conftest import demo_system, run_recorded
+    base = demo_system(None, dt=1e-3, stop_time=2.0)     # x1 starts at +0.1 m and swings back
+    system = replace(base, simulation=replace(base.simulation, stop_variable="mass.x1",
+                                              stop_below=0.0))
+    rec, stats = run_recorded(system)
+    x1 = rec["mass.x1"]
+    assert x1[-1] < 0.0 <= x1[-2] and np.all(x1[:-1] >= 0.0)
+    assert stats.simulated_time_s == pytest.approx(rec["time"][-1]) and rec["time"][-1] < 1.0
+
+
+@pytest.mark.parametrize("table, words", [
+    ('{ variable = "mass.x1" }', ["simulation.stop_when", "above", "below"]),
+    ('{ variable = "mas.x1", above = 1.0 }', ["unknown component 'mas'", "mass"]),
+    ('{ variable = "mass.x1", abov = 1.0 }', ["simulation.stop_when.abov"]),
+])
+def test_bad_stop_condition_is_named(tmp_path, table, words):
+    from orchestrator.errors import ScenarioError
+    from orchestrator.scenario import load_scenario
+    from tests.conftest import DEMO
+    text = DEMO.read_text().replace("dt = 1.0e-3\n", f"dt = 1.0e-3\nstop_when = {table}\n")
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace('fmu = "oscillator_mass"', 'core = "oscillator_mass"')
+                    .replace('fmu = "oscillator_coupling"', 'core = "oscillator_coupling"'))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    assert all(w in str(err.value) for w in words) and "bad.toml" in str(err.value)
+
+
+def test_quality_figures_refuse_a_run_that_misses_the_section():
+    from orchestrator.quality import quality_figures
+    t = np.arange(0.0, 5.0, 1e-3)
+    with pytest.raises(ValueError, match="does not cover the analysis section"):
+        quality_figures(t, 40.0 * t, 100.0 + 0 * t, 0 * t, [], (150.0, 250.0))   # ends at 200 m
