@@ -237,10 +237,17 @@ class PantographMBModel:
         self.T_friction = self.friction_torque()
         n_data = mbs.AddNode(NodeGenericData(numberOfDataCoordinates=3,
                                              initialCoordinates=[0.0, 0.0, 0.0]))
+        # Without friction (T = 0) Exudyn applies no friction force, but its PostNewton check
+        # still compares the bristle force with the limit 0, "switches to slip" with slip force 0
+        # (= the stick state again) and reports an error: every step repeats its Newton solve
+        # discontinuous.maxIterations = 5 times with identical results (measured, 1.13.6). A zero
+        # bristle stiffness/damping gives the same forces and no spurious error.
+        T_on = self.T_friction != 0.0
         self.friction = mbs.AddObject(ObjectConnectorCoordinateSpringDamperExt(
             markerNumbers=[m_rf, m_ra], nodeNumber=n_data, stiffness=0.0, damping=0.0,
             dynamicFrictionForce=self.T_friction, staticFrictionOffsetForce=0.0,
-            stickingStiffness=fr.sticking_stiffness, stickingDamping=fr.sticking_damping,
+            stickingStiffness=fr.sticking_stiffness if T_on else 0.0,
+            stickingDamping=fr.sticking_damping if T_on else 0.0,
             viscousFrictionFactor=fr.viscous, frictionProportionalZone=0.0,
             # mechanical stops of joint 1 (folded / fully raised), relative to the build angle
             useLimitStops=True, limitStopsLower=self.th_range[0] - th1,
@@ -255,6 +262,9 @@ class PantographMBModel:
         self._strip_loc = (float(self.strip_local[0]), float(self.strip_local[1]))
         mbs.Assemble()
         self._strip_i = mbs.GetNodeODE2Index(nodes["collector"])
+        self._base_z = self.base_constraints[1]
+        self._dt_solver_1 = p.dt_solver * (1.0 + 1e-9)   # dt up to this: one solver step
+        self._F_static = float(p.F_static)
         self._last_loads = {}
         self._aero_keys = tuple((ld, f"F_aero_x_{c}", f"F_aero_z_{c}")
                                 for c, ld in self.load_aero.items())
@@ -286,11 +296,17 @@ class PantographMBModel:
         ss.timeIntegration.startTime = t0
         ss.timeIntegration.endTime = t0 + p.dt_solver
         ss.timeIntegration.numberOfSteps = 1
+        # Newton stops when the residual (L2 over the equations: forces [N], torques [N m],
+        # constraints [m]) is below newton_abs_tolerance (1e-3 N: 1e-5 of F_static) or
+        # newton_tolerance times the initial residual (~1.5e3 N here: the predictor starts with
+        # zero accelerations and multipliers). One iteration usually leaves ~1e-4 N.
         ss.timeIntegration.newton.relativeTolerance = p.newton_tolerance
-        ss.timeIntegration.newton.absoluteTolerance = 1e-8
-        # full Newton: a fresh Jacobian at each stick/slip switch of the bristle friction;
-        # modified Newton was measured ~20 % cheaper per step with the same test results
-        ss.timeIntegration.newton.useModifiedNewton = False
+        ss.timeIntegration.newton.absoluteTolerance = p.newton_abs_tolerance
+        # modified Newton: SolveSteps computes a fresh Jacobian at the first iteration of every
+        # call (one call = one solver step here) and Exudyn refreshes it when the friction
+        # connector's PostNewton signals a stick/slip switch or the contraction is poor; the
+        # later iterations of a step reuse it (full Newton: one Jacobian per iteration)
+        ss.timeIntegration.newton.useModifiedNewton = p.modified_newton
         ss.timeIntegration.generalizedAlpha.spectralRadius = p.spectral_radius
         ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = True
         # NOTE: adaptiveStep = False makes every SolveSteps call cost grow with the number of
@@ -346,6 +362,8 @@ class PantographMBModel:
         self.settings = self._settings(t0)
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.solver.InitializeSolver(mbs, self.settings)
+        self.solver.timer.useTimer = False      # per-phase timers cost ~2 % of a step
+        self._it = self.solver.it               # a reference (pybind), cached for the step
         self.base_offsets = [0.0, 0.0, 0.0]
         self._init_key, self._init_state = key, self._snapshot()
         # static equilibrium with F_contact = F_static (models/README.md), whatever F_contact
@@ -370,17 +388,19 @@ class PantographMBModel:
         return tau
 
     def _set_loads(self, inputs: dict) -> None:
-        """Write the held loads into Exudyn (only those that changed: ~3.5 us per call)."""
+        """Write the held loads into Exudyn (only those that changed: ~2 us per load set)."""
         get = inputs.get
-        self._load(self.load_strip, get("F_em_x", 0.0), get("F_em_z", 0.0) - get("F_contact", 0.0))
-        for ld, kx, kz in self._aero_keys:
-            self._load(ld, get(kx, 0.0), get(kz, 0.0))
-
-    def _load(self, ld, fx: float, fz: float) -> None:
-        key = (fx, fz)
-        if self._last_loads.get(ld) != key:
+        last = self._last_loads
+        fx, fz = get("F_em_x", 0.0), get("F_em_z", 0.0) - get("F_contact", 0.0)
+        ld = self.load_strip
+        if last.get(ld) != (fx, fz):
             self.mbs.SetLoadParameter(ld, "loadVector", [fx, fz, 0.0])
-            self._last_loads[ld] = key
+            last[ld] = (fx, fz)
+        for ld, kx, kz in self._aero_keys:
+            fx, fz = get(kx, 0.0), get(kz, 0.0)
+            if last.get(ld) != (fx, fz):
+                self.mbs.SetLoadParameter(ld, "loadVector", [fx, fz, 0.0])
+                last[ld] = (fx, fz)
 
     def _set_base(self, dz: float) -> None:
         if dz != self.base_offsets[1]:
@@ -396,15 +416,20 @@ class PantographMBModel:
         StepFailed (Newton failure even after Exudyn's step reduction) restores the state of t
         (a ~8 us snapshot is taken before each step).
         """
-        self._check(inputs, t)
+        # all inputs finite (a NaN/inf makes the sum non-finite; an overflowing sum of finite
+        # values only costs the detailed check) and F_contact >= 0
+        if not (math.isfinite(sum(inputs.values())) and inputs.get("F_contact", 0.0) >= 0.0):
+            self._check(inputs, t)
         snap = self._snapshot()
         self._set_loads(inputs)
         dz1 = inputs.get("z_base", self.z_base0) - self.z_base0
         dz0 = self.base_offsets[1]
-        n_sub = max(1, math.ceil(dt / self.params.dt_solver - 1e-9))
+        n_sub = 1 if dt <= self._dt_solver_1 else math.ceil(dt / self.params.dt_solver - 1e-9)
         try:
             if n_sub == 1 or dz1 == dz0:
-                self._set_base(dz1)
+                if dz1 != dz0:
+                    self.mbs.SetObjectParameter(self._base_z, "offset", dz1)
+                    self.base_offsets[1] = dz1
                 self._solve_to(t + dt, t)
             else:
                 for k in range(1, n_sub + 1):
@@ -417,7 +442,7 @@ class PantographMBModel:
         return self._outputs(inputs)
 
     def _solve_to(self, t_end: float, t: float) -> None:
-        self.solver.it.endTime = t_end
+        self._it.endTime = t_end
         if not self.solver.SolveSteps(self.mbs, self.settings):
             raise StepFailed(f"Exudyn Newton iteration failed in the step at t = {t:.6g} s")
 
@@ -445,10 +470,11 @@ class PantographMBModel:
         """Fresh copies of everything the solver carries between steps (Exudyn returns new
         lists / arrays)."""
         sd = self.mbs.systemData
-        return {"system": list(sd.GetSystemState()),
+        system = sd.GetSystemState()        # [ODE2, ODE2_t, ODE1, AE, data]
+        return {"system": system,
                 "a_alg": self.solver.GetAAlgorithmic(),
                 "ode2_tt": sd.GetODE2Coordinates_tt(),
-                "ae": sd.GetAECoordinates(),
+                "ae": system[3],
                 "t": self.t, "base_offsets": list(self.base_offsets)}
 
     def get_state(self) -> dict:
@@ -501,8 +527,9 @@ class PantographMBModel:
         (r = R(phi) s_local, v = v_node + omega x r)."""
         sd = self.mbs.systemData
         i = self._strip_i
-        q = sd.GetODE2Coordinates()
-        v = sd.GetODE2Coordinates_t()
+        q = sd.GetODE2Coordinates()[i:i + 3].tolist()
+        v = sd.GetODE2Coordinates_t()[i:i + 3].tolist()
+        i = 0
         x0, z0, a0 = self._strip_ref
         sx, sz = self._strip_loc
         a = a0 + q[i + 2]
@@ -523,9 +550,13 @@ class PantographMBModel:
 
     def _outputs(self, inputs: dict) -> dict:
         _, z, _, vz = self.strip_state()
-        z_base = inputs.get("z_base", self.z_base0)
+        get = inputs.get
+        z_base = get("z_base", self.z_base0)
         h = z - self.base_offsets[1]              # strip above the mount in the pantograph plane
-        phi = inputs.get("phi_base", 0.0)
-        return {"z_head": float(z_base + h * math.cos(phi)), "v_head": float(vz),
-                "y_head": float(inputs.get("y_base", 0.0) - h * math.sin(phi)),
-                "F_static": float(self.params.F_static)}
+        phi = get("phi_base", 0.0)
+        if phi == 0.0:
+            return {"z_head": float(z_base + h), "v_head": vz,
+                    "y_head": float(get("y_base", 0.0)), "F_static": self._F_static}
+        return {"z_head": float(z_base + h * math.cos(phi)), "v_head": vz,
+                "y_head": float(get("y_base", 0.0) - h * math.sin(phi)),
+                "F_static": self._F_static}

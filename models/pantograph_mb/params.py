@@ -124,6 +124,11 @@ class PantographMBParams:
         internal Exudyn step [s]; a communication step is split into ceil(dt/dt_solver) steps.
     spectral_radius : float
         generalized-alpha spectral radius at infinity [-].
+    newton_tolerance, newton_abs_tolerance : float
+        Newton stops when the residual norm is below newton_tolerance times the initial
+        residual [-] or below newton_abs_tolerance [N] (model.py ``_settings``).
+    modified_newton : bool
+        reuse the step's first Jacobian in its later Newton iterations.
     friction_hysteresis : float or None
         overrides ``data.friction.hysteresis`` [N] (None: use the data file).
     gravity : float
@@ -140,6 +145,8 @@ class PantographMBParams:
     friction_hysteresis: float | None = None
     gravity: float = 9.81
     newton_tolerance: float = 1e-10
+    newton_abs_tolerance: float = 1e-3
+    modified_newton: bool = True
     source: str = ""
 
     def __post_init__(self):
