@@ -18,15 +18,16 @@ from __future__ import annotations
 import numpy as np
 
 
-def lagrange_weights(times: np.ndarray, t: float) -> np.ndarray:
+def lagrange_weights(times, t: float) -> np.ndarray:
     """Weights w_j with p(t) = Σ w_j y_j for the polynomial through (times_j, y_j)."""
-    n = len(times)
-    w = np.ones(n)
+    ts = [float(v) for v in times]   # Python floats: this runs every step, for 1-3 points
+    n = len(ts)
+    w = [1.0] * n
     for j in range(n):
         for m in range(n):
             if m != j:
-                w[j] *= (t - times[m]) / (times[j] - times[m])
-    return w
+                w[j] *= (t - ts[m]) / (ts[j] - ts[m])
+    return np.array(w)
 
 
 class History:

@@ -218,7 +218,7 @@ class Execution:
         if k in self.slow and not self._in_macro:
             return   # a multi-rate slave takes its inputs at its own macro points only
         if len(self.in_src[k]):
-            np.take(u, self.in_src[k], out=self.in_buf[k])
+            u.take(self.in_src[k], out=self.in_buf[k])
             if self.in_bounded[k]:   # (ufuncs: np.clip's wrapper costs more than both)
                 np.maximum(self.in_buf[k], self.in_lo[k], out=self.in_buf[k])
                 np.minimum(self.in_buf[k], self.in_hi[k], out=self.in_buf[k])
