@@ -5,7 +5,13 @@ of the same model, measured in one run (ratios; absolute microseconds for orient
    no output read (the same Newton work as the core's step);
 2. core: PantographMBModel.step (sets 9 loads, the base offset, steps, reads the strip);
 3. FMU (if fmus/build/pantograph_mb.fmu exists): fmpy setReal/doStep/getReal round trip;
-4. lumped core step for comparison.
+4. lumped core step for comparison;
+5. before/after of the solver settings, interleaved in this run at DT_COSIM = 0.5 ms with all
+   30 inputs set (as the FMU passes them): the current defaults (modified Newton, 1e-3 N absolute
+   Newton tolerance) against the previous ones (full Newton, 1e-8 N), with friction and without
+   (the friction-off fix of model.py is in both: before it, friction off cost ~5x more), Newton
+   iterations per step
+   and the largest z_head difference over the run.
 Also writes the static characteristic plot (bench/out/pantograph_static_characteristic.png)
 and prints the numbers of the issue's closing note.
 
@@ -28,6 +34,7 @@ from models.pantograph_mb.params import load_mb_params  # noqa
 
 N = 2000
 DT = 1e-3
+DT_COSIM = 5e-4
 
 
 def time_it(fn, n=N):
@@ -116,10 +123,57 @@ def main():
     r_mb, r_en = np.abs(mbl.receptance(fr)), np.abs(en.receptance(fr))
     print("head receptance |z/F| [mm/N]  f[Hz]: " + "  ".join(
         f"{f:g}: {a * 1e3:.3f} vs EN {b * 1e3:.3f}" for f, a, b in zip(fr, r_mb, r_en)))
+    settings_before_after()
     fac = m.transfer_factors(1.4)
     print("head-transfer factors at 1.4 m (per N in x, per N in z):")
     for c, (fx, fz) in fac.items():
         print(f"  {c:11s} {fx: .4f}  {fz: .4f}")
+
+
+def settings_before_after(n=2000, blocks=10):
+    """Current vs previous Newton settings (same core), interleaved blocks; prints ratios."""
+    from models.pantograph_mb.model import INPUTS
+    rng = np.random.default_rng(1)
+    noise = np.convolve(rng.normal(0.0, 6.0, n), np.ones(5) / 5, "same")
+    pre = []
+    for i in range(n):
+        t = i * DT_COSIM
+        d = {k: (3.9 if v is None else v) for k, v in INPUTS}
+        d["F_contact"] = max(0.0, 100 + 25 * np.sin(2 * np.pi * 1.6 * t)
+                             + 10 * np.sin(2 * np.pi * 8 * t + 1) + noise[i])
+        d["z_base"] = 3.9 + 0.002 * np.sin(2 * np.pi * 1.2 * t)
+        for c in ("upper_arm", "lower_arm", "head", "wings"):
+            d[f"F_aero_x_{c}"] = -8.0 * (1 + 0.05 * np.sin(2 * np.pi * 3 * t))
+            d[f"F_aero_z_{c}"] = 1.5 * (1 + 0.05 * np.sin(2 * np.pi * 3 * t))
+        pre.append({k: float(v) for k, v in d.items()})
+    print(f"\nsolver settings, {n} steps of {DT_COSIM * 1e3:g} ms, best of {blocks} interleaved blocks:")
+    for fh in (None, 0.0):
+        cases = {"now": load_mb_params(friction_hysteresis=fh),
+                 "before": load_mb_params(friction_hysteresis=fh, modified_newton=False,
+                                          newton_abs_tolerance=1e-8)}
+        ms = {k: PantographMBModel(p) for k, p in cases.items()}
+        z = {k: [] for k in ms}
+        best = {k: float("inf") for k in ms}
+        cnt = {k: 0 for k in ms}
+        nb = n // blocks
+        for m in ms.values():
+            m.initialize(0.0, {"z_base": 3.9})
+        for b in range(blocks):
+            for k, m in ms.items():
+                it = m.solver.it
+                c0 = it.newtonStepsCount
+                t0 = time.perf_counter()
+                for i in range(b * nb, (b + 1) * nb):
+                    z[k].append(m.step(i * DT_COSIM, DT_COSIM, pre[i])["z_head"])
+                best[k] = min(best[k], (time.perf_counter() - t0) / nb)
+                cnt[k] += it.newtonStepsCount - c0
+        dz = np.max(np.abs(np.subtract(z["now"], z["before"])))
+        label = "friction on " if fh is None else "friction off"
+        print(f"  {label}: now {best['now'] * 1e6:6.1f} us ({cnt['now'] / n:.2f} Newton it/step), "
+              f"before {best['before'] * 1e6:6.1f} us ({cnt['before'] / n:.2f}); ratio now/before "
+              f"{best['now'] / best['before']:.2f}; max |dz_head| {dz:.1e} m"
+              + ("  (stick/slip: a 1e-9 N change of F_contact alone moves z_head by ~2 mm here)"
+                 if fh is None else ""))
 
 
 def _fmu_step(path):
