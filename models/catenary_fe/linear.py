@@ -22,38 +22,54 @@ refactorisation); du = du_r + F z + sum_S s_j K_eff^-1 B_j (columns cached).
 """
 from __future__ import annotations
 
+from bisect import bisect_right
+
 import numpy as np
 from scipy.linalg import cholesky_banded
-from scipy.linalg.lapack import dpbtrs
+from scipy.linalg.blas import dtbsv
+from scipy.linalg.lapack import dgesv, dpbtrs
 
 from ..common.errors import StepFailed
 
 try:                                       # allocation-free y += A x; public API as fallback
     from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
+    from scipy.sparse._sparsetools import dia_matvec as _dia_matvec
 except ImportError:                        # pragma: no cover
-    _csr_matvec = None
+    _csr_matvec = _dia_matvec = None
 from .fe import BANDWIDTH, NDOF, hermite, to_band
 from .system import CatenarySystem
 
 MAX_ACTIVE_SET_ITERATIONS = 50
 
 
-def _axpy(a: float, x: np.ndarray, y: np.ndarray, tmp: np.ndarray) -> None:
-    """y += a x in place with numpy ufuncs (single-threaded: OpenBLAS' threaded daxpy was
-    20x slower on this shared 2-core machine above ~10^4 entries)."""
-    np.multiply(x, a, out=tmp)
-    y += tmp
+def unit_factor(chol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit upper band factor U1 and 1/D of A = U^T U = U1^T D U1 (U1 = diag(U)^-1 U,
+    D = diag(U)^2), from LAPACK upper band storage ab[kd + i - j, j] = U[i, j]."""
+    kd = chol.shape[0] - 1
+    d = chol[kd].copy()
+    unit = np.array(chol, order="F")
+    for k in range(1, kd + 1):                 # U1[j-k, j] = U[j-k, j] / U[j-k, j-k]
+        unit[kd - k, k:] /= d[:d.size - k]
+    unit[kd] = 1.0
+    return unit, 1.0 / (d * d)
 
 
 class BandSolver:
-    """Banded Cholesky factor of a symmetric positive-definite matrix, with column cache."""
+    """Banded factor of a symmetric positive-definite matrix, with column cache.
+
+    Solves use the unit-diagonal form A = U1^T D U1 of the Cholesky factor with BLAS dtbsv:
+    no division per column, ~0.7x the time of LAPACK dpbtrs with the same factor (kd = 5, one
+    right-hand side; the cost of either is the sequential per-column recurrence)."""
 
     def __init__(self, A, B_dm: np.ndarray, B_dc: np.ndarray):
         ab = to_band(A)
         self.band = np.asfortranarray(ab)
         self.chol = np.asfortranarray(cholesky_banded(ab, lower=False, check_finite=False))
+        self.unit, self.inv_d = unit_factor(self.chol)
         self.dm, self.dc = B_dm, B_dc
         self._cols: dict[int, np.ndarray] = {}
+        self._segs: dict[int, tuple[int, np.ndarray]] = {}
+        self.slack_blocks: dict[bytes, tuple] = {}          # active_set cache (not state)
         n = ab.shape[1]
         nd = B_dm.size
         # dropper compliance D = B^T A^-1 B, in chunks (memory stays O(n * 64))
@@ -63,83 +79,132 @@ class BandSolver:
             rhs = np.zeros((n, js.size), order="F")
             rhs[B_dm[js], np.arange(js.size)] = 1.0
             rhs[B_dc[js], np.arange(js.size)] = -1.0
-            Y = self.solve(rhs)
+            Y = self.solve(rhs, overwrite=True)
             self.D[:, js] = Y[B_dm] - Y[B_dc]
         self.D = 0.5 * (self.D + self.D.T)
 
     def solve(self, b: np.ndarray, overwrite: bool = False) -> np.ndarray:
-        x, info = dpbtrs(self.chol, b, lower=0, overwrite_b=int(overwrite))
-        if info != 0:
-            raise StepFailed(f"banded solve failed (info={info})")
+        """A^-1 b for b of shape (n,) or (n, k) (in place in b with ``overwrite`` if b is a
+        contiguous float array: C order for 1-D, Fortran order for 2-D)."""
+        x = b if overwrite else np.array(b, float, order="F")
+        if x.ndim == 1:
+            self.solve_inplace(x)
+        else:
+            for k in range(x.shape[1]):
+                self.solve_inplace(x[:, k])
         return x
+
+    def solve_inplace(self, x: np.ndarray) -> None:
+        """x <- A^-1 x for a contiguous float64 vector x."""
+        y = dtbsv(BANDWIDTH, self.unit, x, lower=0, trans=1, diag=1, overwrite_x=1)  # U1^T y = b
+        np.multiply(y, self.inv_d, out=y)                                           # y <- D^-1 y
+        y = dtbsv(BANDWIDTH, self.unit, y, lower=0, trans=0, diag=1, overwrite_x=1)  # U1 x = y
+        if y is not x:                         # not contiguous float64: f2py worked on a copy
+            x[...] = y
 
     def dropper_column(self, j: int) -> np.ndarray:
         """A^-1 B_j (cached; the cache is not state: a column is the same bits whenever made)."""
-        return self._cached(("d", j), self.dm[j], self.dc[j])
-
-    def _cached(self, key, plus: int, minus: int | None) -> np.ndarray:
-        col = self._cols.get(key)
+        col = self._cols.get(j)
         if col is None:
             if len(self._cols) >= 128:
                 self._cols.clear()
-            b = np.zeros((self.chol.shape[1], 1), order="F")
-            b[plus, 0] = 1.0
-            if minus is not None:
-                b[minus, 0] = -1.0
-            col = self.solve(b, overwrite=True)[:, 0]
-            self._cols[key] = col
+            col = np.zeros(self.chol.shape[1])
+            col[self.dm[j]] = 1.0
+            col[self.dc[j]] = -1.0
+            self.solve_inplace(col)
+            self._cols[j] = col
         return col
 
+    def dropper_segment(self, j: int) -> tuple[int, np.ndarray]:
+        """(first index, values) of A^-1 B_j where it exceeds 1e-18 of its peak (cached): the
+        column decays exponentially away from the dropper (see ``_node_columns``)."""
+        hit = self._segs.get(j)
+        if hit is None:
+            if len(self._segs) >= 128:
+                self._segs.clear()
+            col = self.dropper_column(j)
+            big = np.flatnonzero(np.abs(col) > 1e-18 * np.abs(col).max())
+            hit = (int(big[0]), col[big[0]:big[-1] + 1].copy())
+            self._segs[j] = hit
+        return hit
 
-def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True):
+
+def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True, blocks=None):
     """Solve the dropper / contact complementarity of one step.
 
     Unknowns: s_j = k_d e_j for slack droppers j (e_j <= 0) and, with ``penalty``, the contact
     force F >= 0. Linear relations: e = c + D s + g F,  penetration = delta0 - g^T s - nz F.
+    ``blocks``: optional dict caching the blocks of D per slack set (see ``_slack_blocks``).
     Returns (s (full length), F, slack mask, contact flag, iterations).
     """
     nd = c.size
-    s_full = np.zeros(nd)
     if not slack.any():                 # fast path of most steps: all droppers taut
         F = delta0 / (1.0 / kc + nz) if (penalty and contact) else 0.0
         e = c + g * F if F else c
         if (e > 0.0).all() and (F > 0.0 if (penalty and contact) else
                                 not (penalty and delta0 > 0.0)):
-            return s_full, F, slack, contact, 1
+            return np.zeros(nd), F, slack, contact, 1
+    blocks = {} if blocks is None else blocks
     for it in range(1, MAX_ACTIVE_SET_ITERATIONS + 1):
-        S = np.flatnonzero(slack)
-        m = S.size
+        key, S, A0, DS = _slack_blocks(D, kd, slack, blocks)
         use_c = penalty and contact
-        size = m + (1 if use_c else 0)
-        F = 0.0
-        sS = np.empty(0)
-        if size:
-            A = np.empty((size, size))
-            rhs = np.empty(size)
-            if m:
-                A[:m, :m] = D[np.ix_(S, S)]
-                A[np.arange(m), np.arange(m)] -= 1.0 / kd
-                rhs[:m] = -c[S]
-            if use_c:
-                A[:m, m] = g[S]
-                A[m, :m] = g[S]
-                A[m, m] = 1.0 / kc + nz
-                rhs[m] = delta0
-            x = np.linalg.solve(A, rhs)
-            sS = x[:m]
-            F = float(x[m]) if use_c else 0.0
-        e = c + D[:, S] @ sS + g * F
+        sS, F = _solve_active(A0, c, g, nz, delta0, kc, S, use_c)
+        e = c + DS @ sS                                  # e = c + D s + g F
+        e += g * F
         new_slack = e <= 0.0
         if penalty:
             new_contact = F > 0.0 if use_c else (delta0 - float(g[S] @ sS)) > 0.0
         else:
             new_contact = contact
-        if np.array_equal(new_slack, slack) and new_contact == contact:
+        if new_contact == contact and new_slack.tobytes() == key:
+            s_full = np.zeros(nd)
             s_full[S] = sS
             return s_full, F, slack, contact, it
         slack, contact = new_slack, new_contact
     raise StepFailed(f"dropper/contact active set did not settle in "
                      f"{MAX_ACTIVE_SET_ITERATIONS} iterations")
+
+
+def _slack_blocks(D, kd, slack, blocks: dict):
+    """(key, S, D_SS - I/k_d, D[:, S]) of a slack set S (cached in ``blocks`` by the mask)."""
+    key = slack.tobytes()
+    hit = blocks.get(key)
+    if hit is None:
+        if len(blocks) >= 64:
+            blocks.clear()
+        S = np.flatnonzero(slack)
+        A0 = D[S[:, None], S]
+        A0.ravel()[::S.size + 1] -= 1.0 / kd
+        hit = (key, S, A0, D[:, S])
+        blocks[key] = hit
+    return hit
+
+
+def _solve_active(A0, c, g, nz, delta0, kc, S, use_c):
+    """(s_S, F) of (D_SS - I/k_d) s_S + g_S F = -c_S,  g_S^T s_S + (1/k_c + nz) F = delta0
+    (the second row and F only with contact); A0 = D_SS - I/k_d."""
+    m = S.size
+    size = m + (1 if use_c else 0)
+    if not size:
+        return _EMPTY, 0.0
+    A = np.empty((size, size))
+    rhs = np.empty(size)
+    if m:
+        A[:m, :m] = A0
+        np.negative(c[S], out=rhs[:m])
+    if use_c:
+        gS = g[S]
+        A[:m, m] = gS
+        A[m, :m] = gS
+        A[m, m] = 1.0 / kc + nz
+        rhs[m] = delta0
+    _, _, x, info = dgesv(A.T, rhs, overwrite_a=1, overwrite_b=1)   # A symmetric: A.T = A
+    if info != 0:
+        raise StepFailed(f"dropper/contact system is singular (info={info})")
+    return x[:m], (float(x[m]) if use_c else 0.0)
+
+
+_EMPTY = np.empty(0)
 
 
 class LinearDynamics:
@@ -164,16 +229,24 @@ class LinearDynamics:
         self._eff: dict[float, BandSolver] = {}
         self._windows: dict[float, int] = {}
         self._node_cols: dict[tuple, tuple] = {}          # columns per station / element
+        self._plans: dict[float, _StepConstants] = {}
         self._Mcsr = sys.M.tocsr()
         self._Kcsr = sys.K.tocsr()
+        self._Mdia = sys.M.todia()                    # M x by diagonals (same sums as CSR)
+        self._Bt = _dropper_rows(sys.dm, sys.dc, n)    # CSR rows of B^T: e_j = e0_j + B_j^T u
         self._f0x2 = 2.0 * sys.f0
-        self._rhs = np.zeros((n, 1), order="F")       # work arrays of the hot path
+        self._zc0 = p.contact_wire_height
+        self._du = np.zeros(n)                         # work arrays of the hot path
         self._b = np.zeros(n)
         self._Mdu = np.zeros(n)
         self._tmp = np.zeros(n)
+        self._c = np.zeros(sys.dc.size)
+        self._e = np.zeros(sys.dc.size)
         self._free = sys.free_mask
         self._cv = (None, None)                         # last contact_vector (not state)
-        e = np.arange(sys.mesh.h.size)[:, None]
+        mesh = sys.mesh
+        self._xs, self._hs = mesh.x.tolist(), mesh.h.tolist()   # Python floats: bisect
+        e = np.arange(mesh.h.size)[:, None]
         self._elem_idx = NDOF * e + np.array([0, 1, NDOF, NDOF + 1])   # CW DOFs per element
         self._elem_free = self._free[self._elem_idx]
         self.set_rest(sys.u0, 0.0, 0.0, np.zeros(sys.dc.size, bool), np.zeros(sys.dc.size))
@@ -187,6 +260,7 @@ class LinearDynamics:
         self.x, self.F = float(x), float(F)
         self.slack, self.s = np.array(slack, bool), np.array(s, float)
         self.contact = self.F > 0.0
+        self._nslack = int(np.count_nonzero(self.slack))
 
     # ------------------------------------------------------------------ helpers
     def contact_vector(self, x: float):
@@ -199,11 +273,10 @@ class LinearDynamics:
         return out
 
     def _contact_vector(self, x: float):
-        mesh = self.sys.mesh
-        e, xi = mesh.locate(x)
-        idx = self._elem_idx[e]
-        w = np.array(hermite(xi, mesh.h[e])) * self._elem_free[e]
-        return e, idx, w
+        e = min(max(bisect_right(self._xs, x) - 1, 0), len(self._hs) - 1)   # as Mesh.locate
+        he = self._hs[e]
+        w = np.array(hermite((x - self._xs[e]) / he, he)) * self._elem_free[e]
+        return e, self._elem_idx[e], w
 
     def wire_height(self, x: float) -> float:
         """Contact-wire height [m] at x [m] (Hermite interpolation)."""
@@ -226,6 +299,13 @@ class LinearDynamics:
         if self._static is None:
             self._static = BandSolver(self.sys.K, self.sys.dm, self.sys.dc)
         return self._static
+
+    def _step_constants(self, h: float) -> "_StepConstants":
+        k = self._plans.get(h)
+        if k is None:
+            k = _StepConstants(self.effective_solver(h), h, *self._coefficients(h))
+            self._plans[h] = k
+        return k
 
     def effective_solver(self, h: float) -> BandSolver:
         s = self._eff.get(h)
@@ -275,16 +355,20 @@ class LinearDynamics:
         return hit
 
     def _element_columns(self, h: float, S: BandSolver, e: int):
-        """Columns of the two stations of contact-wire element e, their dropper projections
-        stacked (n_d, 4) and the 4x4 block of K_eff^-1 on its DOFs (cached per element)."""
+        """K_eff^-1 of the four contact-wire DOFs of element e on the union of their stations'
+        windows (first DOF, (m, 4)), their dropper projections (n_d, 4) and the 4x4 block of
+        K_eff^-1 on these DOFs (cached per element)."""
         key = (h, "e", e)
         hit = self._node_cols.get(key)
         if hit is None:
             ia, ca, pa = self._node_columns(h, S, e)
             ib, cb, pb = self._node_columns(h, S, e + 1)
-            idx = np.array([NDOF * e, NDOF * e + 1, NDOF * (e + 1), NDOF * (e + 1) + 1])
-            Z = np.hstack([ca[idx - ia], cb[idx - ib]])
-            hit = ((ia, ca), (ib, cb), np.hstack([pa, pb]), Z)
+            lo, hi = min(ia, ib), max(ia + ca.shape[0], ib + cb.shape[0])
+            Zc = np.zeros((hi - lo, 4))
+            Zc[ia - lo:ia - lo + ca.shape[0], :2] = ca
+            Zc[ib - lo:ib - lo + cb.shape[0], 2:] = cb
+            Z = Zc[self._elem_idx[e] - lo]
+            hit = (lo, Zc, np.hstack([pa, pb]), Z)
             self._node_cols[key] = hit
         return hit
 
@@ -331,63 +415,105 @@ class LinearDynamics:
     def advance(self, h: float, x: float, z_head: float) -> None:
         """One step of length h [s], head at z_head [m] over x [m] at the end of the step.
         Raises StepFailed with the state unchanged."""
-        sys = self.sys
-        S = self.effective_solver(h)
-        cK, cM = self._coefficients(h)
-        dm, dc = sys.dm, sys.dc
-        # right-hand side of (2) without the unknown forces at t_n+1
-        b = self._b
+        k = self._plans.get(h) or self._step_constants(h)
+        S, b, du = k.S, self._b, self._du
+        self._known_rhs(k, b)                        # r_n of (2): all but the forces at t_n+1
+        np.copyto(du, b)
+        S.solve_inplace(du)                          # du_r = K_eff^-1 r_n
+        e, idx, w = self.contact_vector(x)
+        lo, Zc, P, Z = self._element_columns(h, S, e)
+        g = P @ w                                    # g = B^T z, z = K_eff^-1 N
+        nz = float(w @ (Z @ w))                      # N^T z
+        c = self._elongation(du)                     # e_j(u_n + du_r)
+        delta0 = z_head - self._zc0 - float(w @ (self.u[idx] + du[idx]))
+        F, s, slack, contact = self._forces(S, c, g, nz, delta0)
+        # commit (nothing above touched the state); all updates in place
+        if F:
+            du[lo:lo + Zc.shape[0]] += Zc @ (F * w)  # du = du_r + F z
+            b[idx] += F * w
+        if slack is not self.slack:
+            self._nslack = int(np.count_nonzero(slack))
+        if self._nslack:
+            self._add_slack(S, s, slack, du, b)
+        self._update_state(k, du, b)
+        self.x, self.F, self.s, self.slack, self.contact = x, F, s, slack, contact
+
+    def _known_rhs(self, k: "_StepConstants", b: np.ndarray) -> None:
+        """b = 2 f0 - 2 K u_n + (4/h) M v_n + F_n N(x_n) + B_S s_n (the known part of (2))."""
         np.multiply(self.Ku, -2.0, out=b)
         b += self._f0x2
-        _axpy(4.0 / h, self.Mv, b, self._tmp)
+        np.multiply(self.Mv, k.c4h, out=self._tmp)
+        b += self._tmp
         if self.F:
             _, idx0, w0 = self.contact_vector(self.x)
             b[idx0] += self.F * w0
-        for j in np.flatnonzero(self.slack):
-            b[dm[j]] += self.s[j]
-            b[dc[j]] -= self.s[j]
-        rhs = self._rhs
-        rhs[:, 0] = b
-        du = S.solve(rhs, overwrite=True)[:, 0]
-        # contact point: z = K_eff^-1 N from the cached columns of its element's two stations
-        e, idx, w = self.contact_vector(x)
-        (ia, ca), (ib, cb), P, Z = self._element_columns(h, S, e)
-        g = P @ w
-        nz = float(w @ (Z @ w))
-        c = sys.e0 + (self.u[dm] + du[dm]) - (self.u[dc] + du[dc])
-        delta0 = z_head - sys.p.contact_wire_height - float(w @ (self.u[idx] + du[idx]))
-        s, F, slack, contact, _ = active_set(c, S.D, g, nz, delta0, self.kc, sys.kd,
-                                             self.slack.copy(), self.contact)
-        # commit (nothing above touched the state); all updates in place, no allocation
-        if F:
-            for k, (i0, col) in enumerate(((ia, ca[:, 0]), (ia, ca[:, 1]), (ib, cb[:, 0]),
-                                           (ib, cb[:, 1]))):
-                if w[k]:
-                    du[i0:i0 + col.size] += (F * w[k]) * col
-            b[idx] += F * w
-        for j in np.flatnonzero(slack):
-            _axpy(s[j], S.dropper_column(j), du, self._tmp)
-            b[dm[j]] += s[j]
-            b[dc[j]] -= s[j]
-        Mdu = self._Mdu
-        self._matvec_M(du, Mdu)                    # K_eff du = b  =>  K du = (b - c_M M du)/c_K
-        _axpy(-cM, Mdu, b, self._tmp)
-        _axpy(1.0 / cK, b, self.Ku, self._tmp)
-        np.negative(self.Mv, out=self.Mv)          # M v_n+1 = (2/h) M du - M v_n
-        _axpy(2.0 / h, Mdu, self.Mv, self._tmp)
-        np.negative(self.v, out=self.v)            # v_n+1 = (2/h) du - v_n
-        _axpy(2.0 / h, du, self.v, self._tmp)
+        if self._nslack:
+            j = np.flatnonzero(self.slack)
+            b[self.sys.dm[j]] += self.s[j]
+            b[self.sys.dc[j]] -= self.s[j]
+
+    def _elongation(self, du: np.ndarray) -> np.ndarray:
+        """Dropper elongations e0 + B^T (u_n + du) (work array)."""
+        c, (ip, ind, val) = self._c, self._Bt
+        np.copyto(c, self.sys.e0)
+        if _csr_matvec is None:                     # pragma: no cover
+            c += (self.u + du)[self.sys.dm] - (self.u + du)[self.sys.dc]
+            return c
+        _csr_matvec(c.size, du.size, ip, ind, val, self.u, c)
+        _csr_matvec(c.size, du.size, ip, ind, val, du, c)
+        return c
+
+    def _forces(self, S: BandSolver, c, g, nz, delta0):
+        """(F, s, slack, contact) at t_n+1: the fast path when all droppers stay taut and the
+        contact state does not change, else the active set."""
+        if not self._nslack:
+            contact = self.contact
+            F = delta0 / (1.0 / self.kc + nz) if contact else 0.0    # (1/k_c + N^T z) F = delta0
+            e = self._e
+            np.multiply(g, F, out=e)
+            e += c                                                    # e = c + g F
+            if (F > 0.0 if contact else not delta0 > 0.0) and e.min(initial=np.inf) > 0.0:
+                return F, self.s, self.slack, contact
+        D, blocks = S.D, S.slack_blocks
+        s, F, slack, contact, _ = active_set(c, D, g, nz, delta0, self.kc, self.sys.kd,
+                                             self.slack.copy(), self.contact, blocks=blocks)
+        return F, s, slack, contact
+
+    def _add_slack(self, S: BandSolver, s, slack, du: np.ndarray, b: np.ndarray) -> None:
+        """du += sum_S s_j K_eff^-1 B_j and b += B_S s (the slack droppers' corrections)."""
+        j = np.flatnonzero(slack)
+        sj = s[j]
+        b[self.sys.dm[j]] += sj
+        b[self.sys.dc[j]] -= sj
+        for jj, sv in zip(j.tolist(), sj.tolist()):
+            i0, seg = S.dropper_segment(jj)
+            du[i0:i0 + seg.size] += sv * seg
+
+    def _update_state(self, k: "_StepConstants", du: np.ndarray, b: np.ndarray) -> None:
+        """u, v, K u, M v at t_n+1 from du and b = K_eff du, in place (numpy ufuncs, single-
+        threaded: OpenBLAS' threaded daxpy was 20x slower on a shared 2-core machine above ~10^4
+        entries)."""
+        Mdu, t = self._Mdu, self._tmp
+        self._matvec_M(du, Mdu)
+        np.multiply(Mdu, k.neg_cM, out=t)
+        b += t                                     # c_K K du = K_eff du - c_M M du
+        np.multiply(b, k.inv_cK, out=t)
+        self.Ku += t                               # K u_n+1 = K u_n + K du
+        np.multiply(Mdu, k.c2h, out=t)
+        np.subtract(t, self.Mv, out=self.Mv)       # M v_n+1 = (2/h) M du - M v_n
+        np.multiply(du, k.c2h, out=t)
+        np.subtract(t, self.v, out=self.v)         # v_n+1 = (2/h) du - v_n
         self.u += du
-        self.x, self.F, self.s, self.slack, self.contact = x, F, s, slack, contact
 
     def _matvec_M(self, x: np.ndarray, out: np.ndarray) -> None:
-        """out = M x without allocating (CSR kernel of scipy; public fallback)."""
-        A = self._Mcsr
-        out[:] = 0.0
-        if _csr_matvec is not None:
-            _csr_matvec(A.shape[0], A.shape[1], A.indptr, A.indices, A.data, x, out)
-        else:
+        """out = M x without allocating (DIA kernel of scipy; public fallback)."""
+        A = self._Mdia
+        if _dia_matvec is None:                     # pragma: no cover
             out[:] = A @ x
+            return
+        out.fill(0.0)
+        _dia_matvec(A.shape[0], A.shape[1], A.offsets.size, A.data.shape[1], A.offsets, A.data,
+                    x, out)
 
     # ------------------------------------------------------------------ energy
     def energy(self) -> tuple[float, float]:
@@ -415,4 +541,25 @@ class LinearDynamics:
         for k in self._ARRAYS:
             setattr(self, k, np.array(st[k], float))
         self.slack = np.array(st["slack"], bool)
+        self._nslack = int(np.count_nonzero(self.slack))
         self.contact, self.F, self.x = bool(st["contact"]), float(st["F"]), float(st["x"])
+
+
+class _StepConstants:
+    """Everything fixed for a step length h: the factorised K_eff and the scalar factors."""
+
+    __slots__ = ("S", "c4h", "c2h", "neg_cM", "inv_cK")
+
+    def __init__(self, S: BandSolver, h: float, cK: float, cM: float):
+        self.S = S
+        self.c4h, self.c2h = 4.0 / h, 2.0 / h
+        self.neg_cM, self.inv_cK = -cM, 1.0 / cK
+
+
+def _dropper_rows(dm: np.ndarray, dc: np.ndarray, n: int):
+    """CSR arrays (indptr, indices, data) of B^T: row j = +1 at dm[j], -1 at dc[j]."""
+    it = np.int64 if n > np.iinfo(np.int32).max else np.int32
+    ip = np.arange(0, 2 * dm.size + 1, 2, dtype=it)
+    ind = np.column_stack([dm, dc]).ravel().astype(it)
+    val = np.tile([1.0, -1.0], dm.size)
+    return ip, ind, val
