@@ -2,7 +2,10 @@
 
 (a) one catenary step (contact moving at 250 km/h, time step 0.5 ms and 0.2 ms, default EN 50318
     catenary) relative to one banded solve of its effective matrix (same matrix, same run; blocks
-    of steps and blocks of solves are interleaved so that machine load affects both alike);
+    of steps and blocks of solves are interleaved so that machine load affects both alike). Linear
+    formulation: two solves are timed, the one the step uses (unit-diagonal LDL^T form of the
+    Cholesky factor, BLAS dtbsv) and LAPACK dpbtrs with the same Cholesky factor (the solve of
+    earlier versions), so that step / dpbtrs compares with the ratios quoted before;
 (b) cost per step at 10, 20 and 40 spans and the ratios to 10 spans (linear growth expected).
 
 Usage: .venv/bin/python bench/bench_catenary.py [--steps N] [--formulation linear|corotational]
@@ -42,10 +45,11 @@ def time_steps(m, x0, zh, n, k0=0, dt=DT):
 
 
 def time_solves(solver, n):
-    b = np.ones((solver.chol.shape[1], 1), order="F")
+    """Seconds per solve of the step's kind (in place, one right-hand side)."""
+    b = np.ones(solver.chol.shape[1])
     t = time.perf_counter()
     for _ in range(n):
-        solver.solve(b)
+        solver.solve_inplace(b)
     return (time.perf_counter() - t) / n
 
 
@@ -69,19 +73,25 @@ def main(argv=None):
         m, x0, zh = make(10, a.formulation)
         time_steps(m, x0, zh, 50, dt=dt)            # warm caches (factorisation of this dt)
         solver = m.dyn.effective_solver(dt) if a.formulation == "linear" else None
-        ts, tv, k = [], [], 50
+        ts, tv, tp, k = [], [], [], 50
+        nb = a.steps // blocks
         for _ in range(blocks):
-            ts.append(time_steps(m, x0, zh, a.steps // blocks, k, dt=dt))
-            k += a.steps // blocks
+            ts.append(time_steps(m, x0, zh, nb, k, dt=dt))
+            k += nb
             if solver is not None:
-                tv.append(time_solves(solver, a.steps // blocks))
+                tv.append(time_solves(solver, nb))
+                tp.append(time_solves_band(solver.chol, nb))
             else:
-                tv.append(time_solves_band(m.dyn.effective(dt), a.steps // blocks))
+                tv.append(time_solves_band(m.dyn.effective(dt), nb))
         step, solve = float(np.median(ts)), float(np.median(tv))
         print(f"(a) 10 spans, {m.dyn.u.size} DOF, formulation {a.formulation}, dt = "
               f"{dt * 1e3} ms, {SPEED * 3.6:.0f} km/h")
         print(f"    one step {step * 1e3:.3f} ms, one banded solve {solve * 1e3:.3f} ms "
               f"-> step / solve = {step / solve:.2f}")
+        if tp:
+            dp = float(np.median(tp))
+            print(f"    dpbtrs (same Cholesky factor) {dp * 1e3:.3f} ms -> step / dpbtrs = "
+                  f"{step / dp:.2f}, step's solve / dpbtrs = {solve / dp:.2f}")
     print("(b) cost per step vs number of spans")
     base = None
     for ns in (10, 20, 40):

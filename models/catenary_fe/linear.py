@@ -149,11 +149,11 @@ def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True, blocks
         key, S, A0, DS = _slack_blocks(D, kd, slack, blocks)
         use_c = penalty and contact
         sS, F = _solve_active(A0, c, g, nz, delta0, kc, S, use_c)
-        e = c + DS @ sS                                  # e = c + D s + g F
+        e = c + DS.dot(sS)                               # e = c + D s + g F
         e += g * F
         new_slack = e <= 0.0
         if penalty:
-            new_contact = F > 0.0 if use_c else (delta0 - float(g[S] @ sS)) > 0.0
+            new_contact = F > 0.0 if use_c else (delta0 - float(g[S].dot(sS))) > 0.0
         else:
             new_contact = contact
         if new_contact == contact and new_slack.tobytes() == key:
@@ -228,7 +228,8 @@ class LinearDynamics:
         self._static: BandSolver | None = None
         self._eff: dict[float, BandSolver] = {}
         self._windows: dict[float, int] = {}
-        self._node_cols: dict[tuple, tuple] = {}          # columns per station / element
+        self._node_cols: dict[tuple, tuple] = {}          # columns per station (FIFO cache)
+        self._elem_cols: dict[tuple, tuple] = {}          # columns per element (FIFO cache)
         self._plans: dict[float, _StepConstants] = {}
         self._Mcsr = sys.M.tocsr()
         self._Kcsr = sys.K.tocsr()
@@ -249,6 +250,7 @@ class LinearDynamics:
         e = np.arange(mesh.h.size)[:, None]
         self._elem_idx = NDOF * e + np.array([0, 1, NDOF, NDOF + 1])   # CW DOFs per element
         self._elem_free = self._free[self._elem_idx]
+        self._elem_fixed = set(np.flatnonzero((self._elem_free == 0.0).any(axis=1)).tolist())
         self.set_rest(sys.u0, 0.0, 0.0, np.zeros(sys.dc.size, bool), np.zeros(sys.dc.size))
 
     def set_rest(self, u, x, F, slack, s) -> None:
@@ -275,7 +277,9 @@ class LinearDynamics:
     def _contact_vector(self, x: float):
         e = min(max(bisect_right(self._xs, x) - 1, 0), len(self._hs) - 1)   # as Mesh.locate
         he = self._hs[e]
-        w = np.array(hermite((x - self._xs[e]) / he, he)) * self._elem_free[e]
+        w = np.array(hermite((x - self._xs[e]) / he, he))
+        if e in self._elem_fixed:                  # an anchored station: its weights are 0
+            w *= self._elem_free[e]
         return e, self._elem_idx[e], w
 
     def wire_height(self, x: float) -> float:
@@ -331,8 +335,7 @@ class LinearDynamics:
         key = (h, node)
         hit = self._node_cols.get(key)
         if hit is None:
-            if len(self._node_cols) >= 16:
-                self._node_cols.clear()
+            _make_room(self._node_cols, 32)
             W = self._window(h, S)
             nn = self.sys.mesh.n_nodes
             i0, i1 = NDOF * max(node - W, 0), NDOF * (min(node + W, nn - 1) + 1)
@@ -355,12 +358,14 @@ class LinearDynamics:
         return hit
 
     def _element_columns(self, h: float, S: BandSolver, e: int):
-        """K_eff^-1 of the four contact-wire DOFs of element e on the union of their stations'
-        windows (first DOF, (m, 4)), their dropper projections (n_d, 4) and the 4x4 block of
-        K_eff^-1 on these DOFs (cached per element)."""
-        key = (h, "e", e)
-        hit = self._node_cols.get(key)
+        """Columns Z_c of K_eff^-1 at the four contact-wire DOFs of element e on the union of
+        their stations' windows, stacked over their dropper projections P = B^T Z_c:
+        (first DOF of the window, m = its length, [Z_c; P] (m + n_d, 4), the 4x4 block of
+        K_eff^-1 on these DOFs); cached per element."""
+        key = (h, e)
+        hit = self._elem_cols.get(key)
         if hit is None:
+            _make_room(self._elem_cols, 16)
             ia, ca, pa = self._node_columns(h, S, e)
             ib, cb, pb = self._node_columns(h, S, e + 1)
             lo, hi = min(ia, ib), max(ia + ca.shape[0], ib + cb.shape[0])
@@ -368,8 +373,8 @@ class LinearDynamics:
             Zc[ia - lo:ia - lo + ca.shape[0], :2] = ca
             Zc[ib - lo:ib - lo + cb.shape[0], 2:] = cb
             Z = Zc[self._elem_idx[e] - lo]
-            hit = (lo, Zc, np.hstack([pa, pb]), Z)
-            self._node_cols[key] = hit
+            hit = (lo, hi - lo, np.vstack([Zc, np.hstack([pa, pb])]), Z)
+            self._elem_cols[key] = hit
         return hit
 
     def _window(self, h: float, S: BandSolver) -> int:
@@ -421,15 +426,18 @@ class LinearDynamics:
         np.copyto(du, b)
         S.solve_inplace(du)                          # du_r = K_eff^-1 r_n
         e, idx, w = self.contact_vector(x)
-        lo, Zc, P, Z = self._element_columns(h, S, e)
-        g = P @ w                                    # g = B^T z, z = K_eff^-1 N
-        nz = float(w @ (Z @ w))                      # N^T z
+        lo, m, G, Z = self._element_columns(h, S, e)
+        zg = G.dot(w)                                # [z; g] = [Z_c; P] w: z = K_eff^-1 N, g = B^T z
+        g = zg[m:]
+        nz = float(w.dot(Z.dot(w)))                  # N^T z
         c = self._elongation(du)                     # e_j(u_n + du_r)
-        delta0 = z_head - self._zc0 - float(w @ (self.u[idx] + du[idx]))
+        delta0 = z_head - self._zc0 - float(w.dot(self.u[idx] + du[idx]))
         F, s, slack, contact = self._forces(S, c, g, nz, delta0)
         # commit (nothing above touched the state); all updates in place
         if F:
-            du[lo:lo + Zc.shape[0]] += Zc @ (F * w)  # du = du_r + F z
+            z = zg[:m]
+            z *= F
+            du[lo:lo + m] += z                       # du = du_r + F z
             b[idx] += F * w
         if slack is not self.slack:
             self._nslack = int(np.count_nonzero(slack))
@@ -554,6 +562,12 @@ class _StepConstants:
         self.S = S
         self.c4h, self.c2h = 4.0 / h, 2.0 / h
         self.neg_cM, self.inv_cK = -cM, 1.0 / cK
+
+
+def _make_room(cache: dict, size: int) -> None:
+    """Drop the oldest entries of a cache so that one more fits in ``size``."""
+    while len(cache) >= size:
+        cache.pop(next(iter(cache)))
 
 
 def _dropper_rows(dm: np.ndarray, dc: np.ndarray, n: int):

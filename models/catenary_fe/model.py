@@ -153,12 +153,12 @@ class CatenaryModel:
         return self._outputs(self.dyn.F, self.dyn.wire_height(x), x, inp.get("y_head", 0.0))
 
     def _outputs(self, F: float, zw: float, x: float, y_head: float) -> dict[str, float]:
-        up = self.dyn.support_uplift(self._sup_nodes)
+        up = self.dyn.support_uplift(self._sup_nodes).tolist()
         return {"F_contact": float(F), "z_wire": float(zw),
                 "y_contact": self.system.stagger_y(x) - y_head,
                 "z_head_eq": float(self._z_head_eq),
-                "uplift_support_1": float(up[0]), "uplift_support_2": float(up[1]),
-                "uplift_support_3": float(up[2]), "uplift_max_analysis": float(up.max())}
+                "uplift_support_1": up[0], "uplift_support_2": up[1],
+                "uplift_support_3": up[2], "uplift_max_analysis": max(up)}
 
     def get_state(self) -> dict:
         """Independent, picklable copy of the complete state."""
