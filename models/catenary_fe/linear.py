@@ -69,7 +69,7 @@ class BandSolver:
         self.dm, self.dc = B_dm, B_dc
         self._cols: dict[int, np.ndarray] = {}
         self._segs: dict[int, tuple[int, np.ndarray]] = {}
-        self.slack_blocks: dict[bytes, tuple] = {}          # active_set cache (not state)
+        self.slack_blocks: dict[bytes, SlackSet] = {}       # active-set cache (not state)
         n = ab.shape[1]
         nd = B_dm.size
         # dropper compliance D = B^T A^-1 B, in chunks (memory stays O(n * 64))
@@ -134,7 +134,7 @@ def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True, blocks
 
     Unknowns: s_j = k_d e_j for slack droppers j (e_j <= 0) and, with ``penalty``, the contact
     force F >= 0. Linear relations: e = c + D s + g F,  penetration = delta0 - g^T s - nz F.
-    ``blocks``: optional dict caching the blocks of D per slack set (see ``_slack_blocks``).
+    ``blocks``: optional dict caching the blocks of D per slack set (``slack_set``).
     Returns (s (full length), F, slack mask, contact flag, iterations).
     """
     nd = c.size
@@ -146,10 +146,11 @@ def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True, blocks
             return np.zeros(nd), F, slack, contact, 1
     blocks = {} if blocks is None else blocks
     for it in range(1, MAX_ACTIVE_SET_ITERATIONS + 1):
-        key, S, A0, DS = _slack_blocks(D, kd, slack, blocks)
+        ss = slack_set(D, kd, slack, blocks)
+        key, S = ss.key, ss.S
         use_c = penalty and contact
-        sS, F = _solve_active(A0, c, g, nz, delta0, kc, S, use_c)
-        e = c + DS.dot(sS)                               # e = c + D s + g F
+        sS, F = _solve_active(ss.A0, c, g, nz, delta0, kc, S, use_c)
+        e = c + ss.DS.dot(sS)                            # e = c + D s + g F
         e += g * F
         new_slack = e <= 0.0
         if penalty:
@@ -165,18 +166,29 @@ def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True, blocks
                      f"{MAX_ACTIVE_SET_ITERATIONS} iterations")
 
 
-def _slack_blocks(D, kd, slack, blocks: dict):
-    """(key, S, D_SS - I/k_d, D[:, S]) of a slack set S (cached in ``blocks`` by the mask)."""
-    key = slack.tobytes()
-    hit = blocks.get(key)
+class SlackSet:
+    """Constant data of one slack set S for one dropper compliance D (cached, not state)."""
+
+    __slots__ = ("key", "S", "A0", "Ainv", "DS", "segs")
+
+    def __init__(self, D: np.ndarray, kd: float, slack: np.ndarray):
+        self.key = slack.tobytes()
+        self.S = np.flatnonzero(slack)
+        self.A0 = D[self.S[:, None], self.S]
+        self.A0.ravel()[::self.S.size + 1] -= 1.0 / kd     # D_SS - I/k_d
+        self.Ainv = np.linalg.inv(self.A0) if self.S.size else self.A0
+        self.DS = D[:, self.S]
+        self.segs = None                                  # K_eff^-1 B_j segments, j in S
+
+
+def slack_set(D, kd, slack, blocks: dict) -> SlackSet:
+    """The ``SlackSet`` of a slack mask (cached in ``blocks`` by the mask's bytes)."""
+    hit = blocks.get(slack.tobytes())
     if hit is None:
         if len(blocks) >= 64:
             blocks.clear()
-        S = np.flatnonzero(slack)
-        A0 = D[S[:, None], S]
-        A0.ravel()[::S.size + 1] -= 1.0 / kd
-        hit = (key, S, A0, D[:, S])
-        blocks[key] = hit
+        hit = SlackSet(D, kd, slack)
+        blocks[hit.key] = hit
     return hit
 
 
@@ -456,9 +468,18 @@ class LinearDynamics:
             _, idx0, w0 = self.contact_vector(self.x)
             b[idx0] += self.F * w0
         if self._nslack:
-            j = np.flatnonzero(self.slack)
-            b[self.sys.dm[j]] += self.s[j]
-            b[self.sys.dc[j]] -= self.s[j]
+            ss = self._slack_set(k.S, self.slack)
+            sS = self.s[ss.S]
+            b[self.sys.dm[ss.S]] += sS
+            b[self.sys.dc[ss.S]] -= sS
+
+    def _slack_set(self, S: BandSolver, slack: np.ndarray) -> SlackSet:
+        ss = S.slack_blocks.get(slack.tobytes())
+        if ss is None:
+            ss = slack_set(S.D, self.sys.kd, slack, S.slack_blocks)
+        if ss.segs is None:
+            ss.segs = [S.dropper_segment(j) for j in ss.S.tolist()]
+        return ss
 
     def _elongation(self, du: np.ndarray) -> np.ndarray:
         """Dropper elongations e0 + B^T (u_n + du) (work array)."""
@@ -482,19 +503,41 @@ class LinearDynamics:
             e += c                                                    # e = c + g F
             if (F > 0.0 if contact else not delta0 > 0.0) and e.min(initial=np.inf) > 0.0:
                 return F, self.s, self.slack, contact
+        elif self.contact:
+            hit = self._same_slack_set(self._slack_set(S, self.slack), c, g, nz, delta0)
+            if hit is not None:
+                return hit
         D, blocks = S.D, S.slack_blocks
         s, F, slack, contact, _ = active_set(c, D, g, nz, delta0, self.kc, self.sys.kd,
                                              self.slack.copy(), self.contact, blocks=blocks)
         return F, s, slack, contact
 
+    def _same_slack_set(self, ss: SlackSet, c, g, nz, delta0):
+        """(F, s, slack, contact) if the slack set S and the contact stay as in the last step,
+        else None. Schur complement of the bordered system of ``_solve_active``:
+        y_c = A0^-1 c_S, y_g = A0^-1 g_S, F = (delta0 + g_S.y_c) / (1/k_c + nz - g_S.y_g),
+        s_S = -(y_c + F y_g)."""
+        cS, gS = c[ss.S], g[ss.S]
+        yc, yg = ss.Ainv.dot(cS), ss.Ainv.dot(gS)
+        F = (delta0 + float(gS.dot(yc))) / (1.0 / self.kc + nz - float(gS.dot(yg)))
+        yg *= F
+        yg += yc
+        sS = np.negative(yg, out=yg)
+        e = c + ss.DS.dot(sS)                                         # e = c + D s + g F
+        e += g * F
+        if F > 0.0 and (e <= 0.0).tobytes() == ss.key:
+            s = np.zeros(c.size)
+            s[ss.S] = sS
+            return F, s, self.slack, True
+        return None
+
     def _add_slack(self, S: BandSolver, s, slack, du: np.ndarray, b: np.ndarray) -> None:
         """du += sum_S s_j K_eff^-1 B_j and b += B_S s (the slack droppers' corrections)."""
-        j = np.flatnonzero(slack)
-        sj = s[j]
-        b[self.sys.dm[j]] += sj
-        b[self.sys.dc[j]] -= sj
-        for jj, sv in zip(j.tolist(), sj.tolist()):
-            i0, seg = S.dropper_segment(jj)
+        ss = self._slack_set(S, slack)
+        sS = s[ss.S]
+        b[self.sys.dm[ss.S]] += sS
+        b[self.sys.dc[ss.S]] -= sS
+        for (i0, seg), sv in zip(ss.segs, sS.tolist()):
             du[i0:i0 + seg.size] += sv * seg
 
     def _update_state(self, k: "_StepConstants", du: np.ndarray, b: np.ndarray) -> None:
