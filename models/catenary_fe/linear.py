@@ -246,17 +246,20 @@ class LinearDynamics:
         self._Mcsr = sys.M.tocsr()
         self._Kcsr = sys.K.tocsr()
         self._Mdia = sys.M.todia()                    # M x by diagonals (same sums as CSR)
-        self._Bt = _dropper_rows(sys.dm, sys.dc, n)    # CSR rows of B^T: e_j = e0_j + B_j^T u
+        self._Q = _probe_rows(sys.dm, sys.dc, n)       # CSR rows [B^T; N^T] (N^T set per step)
+        self._q0 = np.r_[sys.e0, 0.0]                 # [e0; 0]
         self._f0x2 = 2.0 * sys.f0
         self._zc0 = p.contact_wire_height
         self._du = np.zeros(n)                         # work arrays of the hot path
         self._b = np.zeros(n)
         self._Mdu = np.zeros(n)
         self._tmp = np.zeros(n)
-        self._c = np.zeros(sys.dc.size)
+        self._q = np.zeros(sys.dc.size + 1)            # [e(u); N^T u] work array
+        self._c = self._q[:-1]
         self._e = np.zeros(sys.dc.size)
         self._free = sys.free_mask
         self._cv = (None, None)                         # last contact_vector (not state)
+        self._uplift_dofs = (None, None, None)
         mesh = sys.mesh
         self._xs, self._hs = mesh.x.tolist(), mesh.h.tolist()   # Python floats: bisect
         e = np.arange(mesh.h.size)[:, None]
@@ -297,12 +300,16 @@ class LinearDynamics:
     def wire_height(self, x: float) -> float:
         """Contact-wire height [m] at x [m] (Hermite interpolation)."""
         _, idx, w = self.contact_vector(x)
-        return self.sys.p.contact_wire_height + float(w @ self.u[idx])
+        return self._zc0 + float(w.dot(self.u[idx]))
 
     def support_uplift(self, nodes: np.ndarray) -> np.ndarray:
         """Contact-wire displacement at the given stations relative to the static state [m]."""
-        d = NDOF * nodes
-        return self.u[d] - self.sys.u0[d]
+        key = nodes.tobytes()
+        hit = self._uplift_dofs
+        if hit[0] != key:                          # DOFs and static values cached per node set
+            d = NDOF * np.asarray(nodes)
+            hit = self._uplift_dofs = (key, d, self.sys.u0[d])
+        return self.u[hit[1]] - hit[2]
 
     def wire_profile(self):
         """(x, z_contact_wire, z_messenger) [m] at every station."""
@@ -442,8 +449,9 @@ class LinearDynamics:
         zg = G.dot(w)                                # [z; g] = [Z_c; P] w: z = K_eff^-1 N, g = B^T z
         g = zg[m:]
         nz = float(w.dot(Z.dot(w)))                  # N^T z
-        c = self._elongation(du)                     # e_j(u_n + du_r)
-        delta0 = z_head - self._zc0 - float(w.dot(self.u[idx] + du[idx]))
+        wu = self._probe(du, idx, w)                 # c = e(u_n + du_r) in self._c; N^T (u_n + du_r)
+        c = self._c
+        delta0 = z_head - self._zc0 - wu
         F, s, slack, contact = self._forces(S, c, g, nz, delta0)
         # commit (nothing above touched the state); all updates in place
         if F:
@@ -481,16 +489,19 @@ class LinearDynamics:
             ss.segs = [S.dropper_segment(j) for j in ss.S.tolist()]
         return ss
 
-    def _elongation(self, du: np.ndarray) -> np.ndarray:
-        """Dropper elongations e0 + B^T (u_n + du) (work array)."""
-        c, (ip, ind, val) = self._c, self._Bt
-        np.copyto(c, self.sys.e0)
+    def _probe(self, du: np.ndarray, idx: np.ndarray, w: np.ndarray) -> float:
+        """[e; N^T u'] = [e0; 0] + [B^T; N^T] u' for u' = u_n + du (one small sparse product):
+        the dropper elongations go to self._c, N^T u' (contact-wire height - z_c0) is returned."""
+        q, (ip, ind, val) = self._q, self._Q
+        np.copyto(q, self._q0)
+        ind[-4:] = idx
+        val[-4:] = w
         if _csr_matvec is None:                     # pragma: no cover
-            c += (self.u + du)[self.sys.dm] - (self.u + du)[self.sys.dc]
-            return c
-        _csr_matvec(c.size, du.size, ip, ind, val, self.u, c)
-        _csr_matvec(c.size, du.size, ip, ind, val, du, c)
-        return c
+            q[:-1] += (self.u + du)[self.sys.dm] - (self.u + du)[self.sys.dc]
+            return float(w.dot(self.u[idx] + du[idx]))
+        _csr_matvec(q.size, du.size, ip, ind, val, self.u, q)
+        _csr_matvec(q.size, du.size, ip, ind, val, du, q)
+        return float(q[-1])
 
     def _forces(self, S: BandSolver, c, g, nz, delta0):
         """(F, s, slack, contact) at t_n+1: the fast path when all droppers stay taut and the
@@ -613,10 +624,11 @@ def _make_room(cache: dict, size: int) -> None:
         cache.pop(next(iter(cache)))
 
 
-def _dropper_rows(dm: np.ndarray, dc: np.ndarray, n: int):
-    """CSR arrays (indptr, indices, data) of B^T: row j = +1 at dm[j], -1 at dc[j]."""
+def _probe_rows(dm: np.ndarray, dc: np.ndarray, n: int):
+    """CSR arrays (indptr, indices, data) of [B^T; N^T]: row j = +1 at dm[j], -1 at dc[j]
+    (e_j = e0_j + B_j^T u); the last row holds the 4 contact weights, set before each use."""
     it = np.int64 if n > np.iinfo(np.int32).max else np.int32
-    ip = np.arange(0, 2 * dm.size + 1, 2, dtype=it)
-    ind = np.column_stack([dm, dc]).ravel().astype(it)
-    val = np.tile([1.0, -1.0], dm.size)
+    ip = np.r_[np.arange(0, 2 * dm.size + 1, 2), 2 * dm.size + 4].astype(it)
+    ind = np.r_[np.column_stack([dm, dc]).ravel(), np.zeros(4, int)].astype(it)
+    val = np.r_[np.tile([1.0, -1.0], dm.size), np.zeros(4)]
     return ip, ind, val

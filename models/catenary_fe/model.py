@@ -73,6 +73,7 @@ class CatenaryModel:
             self.dyn = CorotationalDynamics(self.system)
         sys = self.system
         self._sup_nodes = sys.mesh.support_nodes[sys.monitored]
+        self._hmax = params.numerics.time_step
         self._z_head_eq = math.nan
         self._last = None            # inputs of the previous step (x, z_head) for sub-stepping
         self._t = None
@@ -133,7 +134,7 @@ class CatenaryModel:
             raise InputError(f"catenary: step size dt = {dt} at t = {t:.6g} s must be > 0")
         inp = self._read(t + dt, inputs, REQUIRED_STEP_INPUTS)
         x, zh = inp["x_pantograph"], inp["z_head"]
-        hmax = self.params.numerics.time_step
+        hmax = self._hmax
         nsub = max(1, math.ceil(dt / hmax - 1e-9)) if hmax > 0 else 1
         h = dt / nsub
         if nsub == 1:
