@@ -62,7 +62,9 @@ def test_static_point_load_matches_taut_wire_formula():
     The FE result must match the tie-beam value to 1e-4 and the string value to 0.5 % (the
     bending correction is 0.37 % here)."""
     L, a, P = 60.0, 20.0, 100.0
-    m = _single_wire(L=L)
+    # 0.25 m elements: the bending boundary layer under the load is sqrt(EI/T) = 0.7 m long
+    # (with the data file's 0.5 m the deflection is within 4.5e-4 of the tie-beam value)
+    m = _single_wire(L=L, numerics__element_length_m=0.25)
     m.initialize(0.0, {"x_pantograph": a, "F_static": 0.0})
     z0 = m.dyn.wire_height(a)
     m.initialize(0.0, {"x_pantograph": a, "F_static": P})

@@ -40,8 +40,9 @@ def test_time_step_convergence_order(extrapolation, lo, hi):
 
 
 def test_mesh_convergence():
-    """Cubic Hermite elements: the statistics converge faster than h^2 (observed 3.5 and above)
-    and the 0.25 m mesh of the reference model is converged to 0.05 %."""
+    """Cubic Hermite elements: the statistics converge faster than h^2 (observed 3.5 and above),
+    the 0.25 m mesh is converged to 0.05 % and the data file's 0.5 m to 1 % (the master
+    comparison's criterion of converged statistics)."""
     res = [run_case(250.0, 2e-4, load(n_spans=4, numerics__element_length_m=h),
                     extrapolation=1).stats for h in (1.0, 0.5, 0.25, 0.125)]
     for k in KEYS:
@@ -50,3 +51,4 @@ def test_mesh_convergence():
         print(f"mesh, {k}: {s}, observed order {p:.2f}")
         assert p > 2.0
         assert abs(s[2] - s[3]) < 5e-4 * abs(s[3])
+        assert abs(s[1] - s[3]) < 1e-2 * abs(s[3])
