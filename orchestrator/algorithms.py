@@ -40,10 +40,12 @@ class History:
         self.depth = depth
 
     def push(self, t: float, y: np.ndarray) -> None:
-        self.times[1:] = self.times[:-1].copy()
-        self.values[1:] = self.values[:-1].copy()
-        self.times[0] = t
-        self.values[0] = y
+        times, values = self.times, self.values
+        for j in range(self.depth - 1, 0, -1):   # shift the rows down, newest first
+            times[j] = times[j - 1]
+            values[j] = values[j - 1]
+        times[0] = t
+        values[0] = y
         self.count = min(self.count + 1, self.depth)
 
     def snapshot(self):

@@ -196,7 +196,9 @@ class Execution:
         needs_rollback = alg.rejection.enabled or alg.iteration.enabled
         self.multiple = {k: max(1, int(c.step_multiple)) for k, c in enumerate(sysd.components)}
         self.slow = {k for k, m in self.multiple.items() if m > 1}
-        self._macro = {}   # slow slave -> (t_start, t_end, y_start, y_end) of its macro step
+        # slow slave -> (t_start, t_end, y_start, y_end - y_start, end in ticks, work buffer)
+        self._macro = {}
+        self._slow_sorted = sorted(self.slow)
         self.deferred = {k for k, s in enumerate(self.slaves)
                          if needs_rollback and not s.can_rollback and k not in self.slow}
         self.stats.deferred = [self.slaves[k].name for k in sorted(self.deferred)]
@@ -226,9 +228,10 @@ class Execution:
 
     def read_outputs(self, k: int) -> None:
         if k in self.slow and k in self._macro:   # interpolated within its macro step
-            ta, tb, ya, yb = self._macro[k]
-            w = (self._t_end - ta) / (tb - ta)
-            self.y_new[self.out_idx[k]] = ya + w * (yb - ya)
+            ta, tb, ya, dy, _, buf = self._macro[k]
+            np.multiply(dy, (self._t_end - ta) / (tb - ta), out=buf)   # ya + w (yb - ya)
+            buf += ya
+            self.y_new[self.out_idx[k]] = buf
             return
         if len(self.out_idx[k]):
             self.slaves[k].get_real(self.out_vrs[k], self.out_buf[k])
@@ -421,9 +424,9 @@ class Execution:
     def _step_slow(self) -> None:
         """Macro steps of the multi-rate slaves whose previous macro step has ended."""
         t_ticks = self.t_ticks
-        for k in sorted(self.slow):
+        for k in self._slow_sorted:
             macro = self._macro.get(k)
-            if macro is not None and to_ticks(macro[1]) > t_ticks:
+            if macro is not None and macro[4] > t_ticks:
                 continue
             dt_ticks = min(self.multiple[k] * self.dt_ticks, self.stop_ticks - t_ticks)
             t, dt = to_seconds(t_ticks), to_seconds(dt_ticks)
@@ -438,7 +441,8 @@ class Execution:
                                  "not retried")
             y_start = self.y_new[self.out_idx[k]].copy()
             y_end = self.slaves[k].get_real(self.out_vrs[k], self.out_buf[k]).copy()
-            self._macro[k] = (t, to_seconds(t_ticks + dt_ticks), y_start, y_end)
+            self._macro[k] = (t, to_seconds(t_ticks + dt_ticks), y_start, y_end - y_start,
+                              t_ticks + dt_ticks, np.empty_like(y_start))
 
     def step(self) -> None:
         """One communication step of the base size (the last one is clipped to stop_time).
