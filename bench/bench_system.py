@@ -6,7 +6,11 @@ For each scenario (a shortened run, ``--sim`` seconds simulated):
 - the time spent per FMU (share of the wall time) — where the time goes,
 and for the EN 50318 case: our fixed-step Jacobi vs libcosim's on the same exported SSP.
 
-Run: .venv/bin/python bench/bench_system.py [--sim 1.0] [--scenarios a.toml b.toml]
+Run: .venv/bin/python bench/bench_system.py [--sim 1.0 | --full] [--set KEY=VALUE ...]
+     [--scenarios a.toml b.toml]
+(e.g. ``--full --set simulation.dt=5e-4 --set algorithm.name=jacobi --set
+algorithm.extrapolation=1 --scenarios scenarios/en50318_250kmh.toml``: the EN 50318 case at the
+step the master comparison finds converged)
 """
 from __future__ import annotations
 
@@ -31,10 +35,16 @@ def in_process(system):
                                             for c in system.components))
 
 
-def timed(system) -> tuple[float, dict]:
+def timed(system) -> tuple[float, dict, float]:
+    """(wall time of the whole run, time per slave, of which initialization) [s]."""
     t0 = time.perf_counter()
-    stats = Execution(replace(system, record=()), []).run()
-    return time.perf_counter() - t0, stats.slave_time_s
+    exe = Execution(replace(system, record=()), [])
+    exe.initialize()
+    t_init = time.perf_counter() - t0
+    for slave in exe.slaves:        # the per-FMU shares below are of the stepping only
+        slave.wall_time = 0.0
+    stats = exe.run()
+    return time.perf_counter() - t0, stats.slave_time_s, t_init
 
 
 def libcosim_vs_ours(system, sim: float) -> tuple[float, float]:
@@ -42,7 +52,7 @@ def libcosim_vs_ours(system, sim: float) -> tuple[float, float]:
     from orchestrator.ssp import export_ssp
     jac = system.with_settings(algorithm="jacobi", stop_time=sim)
     jac = replace(jac, algorithm=replace(jac.algorithm, feedthrough=False, order=()))
-    ours, _ = timed(jac)
+    ours = timed(jac)[0]
     with tempfile.TemporaryDirectory() as tmp:
         ssp = export_ssp(jac, Path(tmp) / "system.ssp")
         ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(jac.simulation.dt * 1e9)))
@@ -56,24 +66,38 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sim", type=float, default=1.0, help="simulated seconds per run")
     ap.add_argument("--scenarios", nargs="*", default=list(DEFAULT))
+    ap.add_argument("--full", action="store_true", help="simulate each scenario to its end")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="scenario override, as for pcosim run (e.g. simulation.dt=5e-4)")
     ap.add_argument("--no-libcosim", action="store_true")
     args = ap.parse_args()
+    from orchestrator.cli import load_system, parse_sets
     for sc in args.scenarios:
-        system = load_scenario(ROOT / sc).with_settings(stop_time=args.sim)
-        fmu_wall, per_fmu = timed(system)
-        core_wall, per_core = timed(in_process(system))
-        print(f"\n== {sc}: dt = {system.simulation.dt:g} s, {args.sim:g} s simulated")
-        print(f"  through FMUs : {fmu_wall / args.sim:7.2f} s wall per simulated s "
-              f"(real-time factor {args.sim / fmu_wall:.3f})")
-        print(f"  in-process   : {core_wall / args.sim:7.2f} s wall per simulated s")
+        system = load_system(ROOT / sc, parse_sets(args.set))
+        if not args.full:
+            system = system.with_settings(stop_time=args.sim)
+        sim = system.simulation.stop_time - system.simulation.start_time
+        fmu_wall, per_fmu, t_init = timed(system)
+        core_wall, per_core, core_init = timed(in_process(system))
+        alg = system.algorithm
+        print(f"\n== {sc}: {alg.name}, extrapolation {alg.extrapolation}, "
+              f"dt = {system.simulation.dt:g} s, {sim:g} s simulated")
+        print(f"  through FMUs : {fmu_wall / sim:7.2f} s wall per simulated s "
+              f"(real-time factor {sim / fmu_wall:.3f}; initialization {t_init:.2f} s of it)")
+        print(f"  in-process   : {core_wall / sim:7.2f} s wall per simulated s")
         print(f"  FMU / in-process = {fmu_wall / core_wall:.2f}")
-        master = fmu_wall - sum(per_fmu.values())
+        stepping = fmu_wall - t_init
+        core_stepping = core_wall - core_init
+        n = max(1, round(sim / system.simulation.dt))
+        master = stepping - sum(per_fmu.values())
+        print(f"  stepping, per FMU (share of the stepping wall time; {1e6 * stepping / n:.0f}"
+              f" µs per communication step):")
         for name, t in sorted(per_fmu.items(), key=lambda kv: -kv[1]):
-            print(f"    {name:12s} {100 * t / fmu_wall:5.1f} % of wall "
-                  f"(in-process core: {100 * per_core.get(name, 0) / core_wall:5.1f} %)")
-        print(f"    {'master':12s} {100 * master / fmu_wall:5.1f} % of wall")
+            print(f"    {name:12s} {100 * t / stepping:5.1f} %  {1e6 * t / n:6.0f} µs/step "
+                  f"(in-process core: {100 * per_core.get(name, 0) / core_stepping:5.1f} %)")
+        print(f"    {'master':12s} {100 * master / stepping:5.1f} %  {1e6 * master / n:6.0f} µs/step")
         if "en50318" in sc and not args.no_libcosim:
-            ours, theirs = libcosim_vs_ours(system, args.sim)
+            ours, theirs = libcosim_vs_ours(system, sim)
             print(f"  fixed-step Jacobi, same FMUs: ours {ours:.2f} s, libcosim {theirs:.2f} s,"
                   f" ours/libcosim = {ours / theirs:.2f}")
 
