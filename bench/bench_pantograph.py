@@ -11,7 +11,8 @@ of the same model, measured in one run (ratios; absolute microseconds for orient
    Newton tolerance) against the previous ones (full Newton, 1e-8 N), with friction and without
    (the friction-off fix of model.py is in both: before it, friction off cost ~5x more), Newton
    iterations per step
-   and the largest z_head difference over the run.
+   and the largest z_head difference over the run;
+6. the share of the core step spent in Python around endTime + SolveSteps (realistic inputs).
 Also writes the static characteristic plot (bench/out/pantograph_static_characteristic.png)
 and prints the numbers of the issue's closing note.
 
@@ -123,6 +124,7 @@ def main():
     r_mb, r_en = np.abs(mbl.receptance(fr)), np.abs(en.receptance(fr))
     print("head receptance |z/F| [mm/N]  f[Hz]: " + "  ".join(
         f"{f:g}: {a * 1e3:.3f} vs EN {b * 1e3:.3f}" for f, a, b in zip(fr, r_mb, r_en)))
+    python_share()
     settings_before_after()
     fac = m.transfer_factors(1.4)
     print("head-transfer factors at 1.4 m (per N in x, per N in z):")
@@ -130,8 +132,9 @@ def main():
         print(f"  {c:11s} {fx: .4f}  {fz: .4f}")
 
 
-def settings_before_after(n=2000, blocks=10):
-    """Current vs previous Newton settings (same core), interleaved blocks; prints ratios."""
+def _realistic_inputs(n):
+    """n steps of DT_COSIM with all 30 inputs (as the FMU passes them): contact force with
+    noise, moving base, aero loads on four members varying every step."""
     from models.pantograph_mb.model import INPUTS
     rng = np.random.default_rng(1)
     noise = np.convolve(rng.normal(0.0, 6.0, n), np.ones(5) / 5, "same")
@@ -146,6 +149,40 @@ def settings_before_after(n=2000, blocks=10):
             d[f"F_aero_x_{c}"] = -8.0 * (1 + 0.05 * np.sin(2 * np.pi * 3 * t))
             d[f"F_aero_z_{c}"] = 1.5 * (1 + 0.05 * np.sin(2 * np.pi * 3 * t))
         pre.append({k: float(v) for k, v in d.items()})
+    return pre
+
+
+def python_share(n=2000, blocks=10):
+    """Share of the core step spent in Python (and the Exudyn setters/getters it calls)
+    around endTime + SolveSteps, realistic inputs at DT_COSIM (the solve timed inside the
+    step; best block)."""
+    pre = _realistic_inputs(n)
+    m = PantographMBModel(load_mb_params())
+    m.initialize(0.0, {"z_base": 3.9})
+    real, acc = m._solve_to, [0.0]
+
+    def timed(t_end, t, pc=time.perf_counter):
+        t0 = pc()
+        real(t_end, t)
+        acc[0] += pc() - t0
+    m._solve_to = timed
+    best, nb = (float("inf"), 0.0), n // blocks
+    for b in range(blocks):
+        acc[0] = 0.0
+        t0 = time.perf_counter()
+        for i in range(b * nb, (b + 1) * nb):
+            m.step(i * DT_COSIM, DT_COSIM, pre[i])
+        best = min(best, ((time.perf_counter() - t0) / nb, acc[0] / nb))
+    t_step, t_solve = best
+    print(f"core step at {DT_COSIM * 1e3:g} ms, realistic inputs: {t_step * 1e6:.1f} us, of it "
+          f"endTime + SolveSteps {t_solve * 1e6:.1f} us; Python around it "
+          f"{(t_step - t_solve) * 1e6:.1f} us (share {(t_step - t_solve) / t_step:.2f}; "
+          f"the Exudyn setters/getters it calls, ~1.5 us each, included)")
+
+
+def settings_before_after(n=2000, blocks=10):
+    """Current vs previous Newton settings (same core), interleaved blocks; prints ratios."""
+    pre = _realistic_inputs(n)
     print(f"\nsolver settings, {n} steps of {DT_COSIM * 1e3:g} ms, best of {blocks} interleaved blocks:")
     for fh in (None, 0.0):
         cases = {"now": load_mb_params(friction_hysteresis=fh),

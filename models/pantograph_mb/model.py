@@ -27,6 +27,7 @@ against the EN 50318 lumped model.
 from __future__ import annotations
 
 import math
+from math import isfinite as _isfinite
 
 import numpy as np
 
@@ -265,14 +266,24 @@ class PantographMBModel:
         self._base_z = self.base_constraints[1]
         self._dt_solver_1 = p.dt_solver * (1.0 + 1e-9)   # dt up to this: one solver step
         self._F_static = float(p.F_static)
-        self._last_loads = {}
-        self._aero_keys = tuple((ld, f"F_aero_x_{c}", f"F_aero_z_{c}")
-                                for c, ld in self.load_aero.items())
+        # the step's hot path: loads in a fixed order (strip first), the last values written
+        # (NaN: not yet written), Exudyn methods bound once
+        self._aero_keys = tuple((ld, f"F_aero_x_{c}", f"F_aero_z_{c}", 2 + 2 * j)
+                                for j, (c, ld) in enumerate(self.load_aero.items()))
+        self._last_loads = [math.nan] * (2 + 2 * len(self._aero_keys))
+        sd = mbs.systemData
+        self._set_load = mbs.SetLoadParameter
+        self._set_object = mbs.SetObjectParameter
+        self._get_system_state = sd.GetSystemState
+        self._get_ode2_tt = sd.GetODE2Coordinates_tt
+        self._snap = None        # state at the start of the next step (see step)
 
     def _release(self) -> None:
         """Free the Exudyn objects, solver first (it refers to the system's data; freeing the
         system first can corrupt the heap at interpreter exit)."""
-        for name in ("solver", "mbs", "SC"):
+        for name in ("_snap", "_init_state", "_get_a_alg", "_solve_steps", "_it", "solver",
+                     "_set_load", "_set_object", "_get_system_state", "_get_ode2_tt", "mbs",
+                     "SC"):
             if getattr(self, name, None) is not None:
                 setattr(self, name, None)
 
@@ -347,7 +358,7 @@ class PantographMBModel:
             # the master's initialization loop asks again with the same operating point:
             # reuse the calibrated model (rebuild + calibration cost ~20 ms)
             self.set_state(self._init_state)
-            self._last_loads.clear()
+            self._forget_loads()
             self._set_loads({**inputs, "F_contact": p.F_static})
             return self._outputs(inputs)
         self.th1_cal = th1
@@ -364,8 +375,11 @@ class PantographMBModel:
         self.solver.InitializeSolver(mbs, self.settings)
         self.solver.timer.useTimer = False      # per-phase timers cost ~2 % of a step
         self._it = self.solver.it               # a reference (pybind), cached for the step
+        self._solve_steps = self.solver.SolveSteps
+        self._get_a_alg = self.solver.GetAAlgorithmic
         self.base_offsets = [0.0, 0.0, 0.0]
         self._init_key, self._init_state = key, self._snapshot()
+        self._snap = self._init_state
         # static equilibrium with F_contact = F_static (models/README.md), whatever F_contact
         # says; aerodynamic and EM inputs act from the first step on (a start transient)
         self._set_loads({**inputs, "F_contact": p.F_static})
@@ -387,24 +401,29 @@ class PantographMBModel:
         self.lock_residual = self._lock_reaction()
         return tau
 
+    def _forget_loads(self) -> None:
+        """The next _set_loads writes every load (after loads were set directly)."""
+        self._last_loads[:] = [math.nan] * len(self._last_loads)
+
     def _set_loads(self, inputs: dict) -> None:
-        """Write the held loads into Exudyn (only those that changed: ~2 us per load set)."""
+        """Write the held loads into Exudyn, only those that changed (exactly; ~1.6 us per
+        SetLoadParameter): strip (contact + EM), then the aero loads."""
         get = inputs.get
         last = self._last_loads
+        set_load = self._set_load
         fx, fz = get("F_em_x", 0.0), get("F_em_z", 0.0) - get("F_contact", 0.0)
-        ld = self.load_strip
-        if last.get(ld) != (fx, fz):
-            self.mbs.SetLoadParameter(ld, "loadVector", [fx, fz, 0.0])
-            last[ld] = (fx, fz)
-        for ld, kx, kz in self._aero_keys:
+        if fx != last[0] or fz != last[1]:
+            set_load(self.load_strip, "loadVector", [fx, fz, 0.0])
+            last[0], last[1] = fx, fz
+        for ld, kx, kz, k in self._aero_keys:
             fx, fz = get(kx, 0.0), get(kz, 0.0)
-            if last.get(ld) != (fx, fz):
-                self.mbs.SetLoadParameter(ld, "loadVector", [fx, fz, 0.0])
-                last[ld] = (fx, fz)
+            if fx != last[k] or fz != last[k + 1]:
+                set_load(ld, "loadVector", [fx, fz, 0.0])
+                last[k], last[k + 1] = fx, fz
 
     def _set_base(self, dz: float) -> None:
         if dz != self.base_offsets[1]:
-            self.mbs.SetObjectParameter(self.base_constraints[1], "offset", dz)
+            self._set_object(self._base_z, "offset", dz)
             self.base_offsets[1] = dz
 
     def step(self, t: float, dt: float, inputs: dict) -> dict:
@@ -413,37 +432,56 @@ class PantographMBModel:
         The solver takes steps of ``dt_solver`` (the last one clipped). When the base moves
         and dt spans several solver steps, the frame offset is ramped linearly over them
         (a position input: the frame gets the step's mean velocity instead of a jump).
-        StepFailed (Newton failure even after Exudyn's step reduction) restores the state of t
-        (a ~8 us snapshot is taken before each step).
+        StepFailed (Newton failure even after Exudyn's step reduction) restores the state of t.
+
+        Hot path (~30 us around SolveSteps with 30 changing inputs, mostly the Exudyn setter and
+        getter calls, ~1.5 us each): the state of t + dt is read once after the solve (one GetSystemState + algorithmic and current accelerations); it
+        gives the outputs and is kept as the rollback snapshot of the next step (nothing
+        changes the Exudyn state between two steps: get_state/set_state/initialize replace the
+        snapshot, static_force_at drops it; a step whose t is not the model's time takes a
+        fresh one).
         """
         # all inputs finite (a NaN/inf makes the sum non-finite; an overflowing sum of finite
         # values only costs the detailed check) and F_contact >= 0
-        if not (math.isfinite(sum(inputs.values())) and inputs.get("F_contact", 0.0) >= 0.0):
-            self._check(inputs, t)
-        snap = self._snapshot()
+        get = inputs.get
+        if not (_isfinite(sum(inputs.values())) and get("F_contact", 0.0) >= 0.0):
+            check_inputs(inputs, t)
+        snap = self._snap
+        if snap is None or abs(t - self.t) > 1e-9 * dt:
+            snap = self._snapshot()
         self._set_loads(inputs)
-        dz1 = inputs.get("z_base", self.z_base0) - self.z_base0
-        dz0 = self.base_offsets[1]
-        n_sub = 1 if dt <= self._dt_solver_1 else math.ceil(dt / self.params.dt_solver - 1e-9)
+        z_base = get("z_base", self.z_base0)
+        dz1 = z_base - self.z_base0
+        offs = self.base_offsets
+        dz0 = offs[1]
+        t1 = t + dt
         try:
-            if n_sub == 1 or dz1 == dz0:
+            if dt <= self._dt_solver_1:
                 if dz1 != dz0:
-                    self.mbs.SetObjectParameter(self._base_z, "offset", dz1)
-                    self.base_offsets[1] = dz1
-                self._solve_to(t + dt, t)
+                    self._set_object(self._base_z, "offset", dz1)
+                    offs[1] = dz1
+                self._solve_to(t1, t)
             else:
-                for k in range(1, n_sub + 1):
-                    self._set_base(dz0 + (dz1 - dz0) * k / n_sub)
-                    self._solve_to(t + dt * k / n_sub, t)
+                n_sub = math.ceil(dt / self.params.dt_solver - 1e-9)
+                if dz1 == dz0:
+                    self._solve_to(t1, t)
+                else:
+                    for k in range(1, n_sub + 1):
+                        self._set_base(dz0 + (dz1 - dz0) * k / n_sub)
+                        self._solve_to(t + dt * k / n_sub, t)
         except StepFailed:
             self.set_state(snap)
             raise
-        self.t = t + dt
-        return self._outputs(inputs)
+        self.t = t1
+        system = self._get_system_state()        # [ODE2, ODE2_t, ODE1, AE, data]: new arrays
+        self._snap = {"system": system, "a_alg": self._get_a_alg(),
+                      "ode2_tt": self._get_ode2_tt(), "ae": system[3], "t": t1,
+                      "base_offsets": offs[:]}
+        return self._head_outputs(system[0], system[1], z_base, get)
 
     def _solve_to(self, t_end: float, t: float) -> None:
         self._it.endTime = t_end
-        if not self.solver.SolveSteps(self.mbs, self.settings):
+        if not self._solve_steps(self.mbs, self.settings):
             raise StepFailed(f"Exudyn Newton iteration failed in the step at t = {t:.6g} s")
 
     def static_force_at(self, h: float, F_trial: float | None = None) -> float:
@@ -453,7 +491,8 @@ class PantographMBModel:
         a separate instance from the one being time-stepped."""
         th = self.angle_for_height(h)
         mbs = self.mbs
-        self._last_loads.clear()
+        self._forget_loads()
+        self._snap = None
         mbs.SetObjectParameter(self.friction, "activeConnector", False)
         mbs.SetObjectParameter(self.lock, "activeConnector", True)
         mbs.SetObjectParameter(self.lock, "offset", th - self.th1_cal)
@@ -468,7 +507,8 @@ class PantographMBModel:
     # ------------------------------------------------------------------------------- state --
     def _snapshot(self) -> dict:
         """Fresh copies of everything the solver carries between steps (Exudyn returns new
-        lists / arrays)."""
+        lists / arrays); ``step`` builds the same dict from the state it reads after the
+        solve."""
         sd = self.mbs.systemData
         system = sd.GetSystemState()        # [ODE2, ODE2_t, ODE1, AE, data]
         return {"system": system,
@@ -520,23 +560,31 @@ class PantographMBModel:
         ga.computeInitialAccelerations = True
         ga.resetAccelerations = True
         self.t = state["t"]
+        # rollback snapshot of the next step: an own copy of exactly what was restored
+        self._snap = {"system": [np.array(v, float) for v in state["system"]],
+                      "a_alg": np.array(state["a_alg"], float),
+                      "ode2_tt": np.array(state["ode2_tt"], float),
+                      "ae": np.array(state["ae"], float), "t": state["t"],
+                      "base_offsets": list(state["base_offsets"])}
 
     def strip_state(self) -> tuple:
         """(x, z, v_x, v_z) of the strip in the Exudyn plane [m], [m/s] (mount at rest = 0):
         collector node coordinates (reference + displacement) and the rigid offset to the strip
         (r = R(phi) s_local, v = v_node + omega x r)."""
         sd = self.mbs.systemData
+        return self._strip(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
+
+    def _strip(self, q, v) -> tuple:
+        """strip_state from the ODE2 coordinates q and velocities v (arrays)."""
         i = self._strip_i
-        q = sd.GetODE2Coordinates()[i:i + 3].tolist()
-        v = sd.GetODE2Coordinates_t()[i:i + 3].tolist()
-        i = 0
         x0, z0, a0 = self._strip_ref
         sx, sz = self._strip_loc
-        a = a0 + q[i + 2]
+        a = a0 + q.item(i + 2)
         c, s_ = math.cos(a), math.sin(a)
         rx, rz = c * sx - s_ * sz, s_ * sx + c * sz
-        w = v[i + 2]
-        return (x0 + q[i] + rx, z0 + q[i + 1] + rz, v[i] - w * rz, v[i + 1] + w * rx)
+        w = v.item(i + 2)
+        return (x0 + q.item(i) + rx, z0 + q.item(i + 1) + rz, v.item(i) - w * rz,
+                v.item(i + 1) + w * rx)
 
     def head_pitch(self) -> float:
         """Head frame pitch [rad] (0: level)."""
@@ -549,10 +597,21 @@ class PantographMBModel:
                                             exu.OutputVariableType.Rotation)[-1])
 
     def _outputs(self, inputs: dict) -> dict:
-        _, z, _, vz = self.strip_state()
+        sd = self.mbs.systemData
         get = inputs.get
-        z_base = get("z_base", self.z_base0)
-        h = z - self.base_offsets[1]              # strip above the mount in the pantograph plane
+        return self._head_outputs(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(),
+                                  get("z_base", self.z_base0), get)
+
+    def _head_outputs(self, q, v, z_base, get) -> dict:
+        """Output ports from the ODE2 coordinates q and velocities v (arrays), the mount height
+        z_base and inputs.get (strip_state, then the roll rotation about the mount)."""
+        i = self._strip_i
+        _, z0, a0 = self._strip_ref
+        sx, sz = self._strip_loc
+        a = a0 + q.item(i + 2)
+        c, s_ = math.cos(a), math.sin(a)
+        vz = v.item(i + 1) + v.item(i + 2) * (c * sx - s_ * sz)
+        h = z0 + q.item(i + 1) + (s_ * sx + c * sz) - self.base_offsets[1]  # strip above mount
         phi = get("phi_base", 0.0)
         if phi == 0.0:
             return {"z_head": float(z_base + h), "v_head": vz,
