@@ -345,6 +345,11 @@ class CorotationalDynamics:
         d = NC * nodes + 1
         return self.u[d] - self.u0[d]
 
+    def support_dofs(self, nodes):
+        """(CW vertical DOFs of the stations, their static values) for the uplift outputs."""
+        d = NC * np.asarray(nodes) + 1
+        return d, self.u0[d]
+
     def wire_profile(self):
         p = self.p
         X = self.mesh.x

@@ -25,7 +25,7 @@ from __future__ import annotations
 from bisect import bisect_right
 
 import numpy as np
-from scipy.linalg import cholesky_banded
+from scipy.linalg import cho_solve_banded, cholesky_banded
 from scipy.linalg.blas import dtbsv
 from scipy.linalg.lapack import dgesv, dpbtrs
 
@@ -169,7 +169,7 @@ def active_set(c, D, g, nz, delta0, kc, kd, slack, contact, penalty=True, blocks
 class SlackSet:
     """Constant data of one slack set S for one dropper compliance D (cached, not state)."""
 
-    __slots__ = ("key", "S", "A0", "Ainv", "DS", "segs")
+    __slots__ = ("key", "S", "A0", "Ainv", "DS", "segs", "dm", "dc")
 
     def __init__(self, D: np.ndarray, kd: float, slack: np.ndarray):
         self.key = slack.tobytes()
@@ -179,6 +179,7 @@ class SlackSet:
         self.Ainv = np.linalg.inv(self.A0) if self.S.size else self.A0
         self.DS = D[:, self.S]
         self.segs = None                                  # K_eff^-1 B_j segments, j in S
+        self.dm = self.dc = None                          # DOFs of the droppers in S
 
 
 def slack_set(D, kd, slack, blocks: dict) -> SlackSet:
@@ -258,7 +259,11 @@ class LinearDynamics:
         self._c = self._q[:-1]
         self._e = np.zeros(sys.dc.size)
         self._free = sys.free_mask
-        self._cv = (None, None)                         # last contact_vector (not state)
+        self._cp = None                                 # (x, element, weights) of the last step
+        self._el = None                                 # element under the pantograph
+        self._cp0 = None                                # contact point at x_n, if F_n > 0
+        self._Mchol = None                              # Cholesky factor of M (for v)
+        self._inv_kc = 1.0 / self.kc
         self._uplift_dofs = (None, None, None)
         mesh = sys.mesh
         self._xs, self._hs = mesh.x.tolist(), mesh.h.tolist()   # Python floats: bisect
@@ -271,31 +276,48 @@ class LinearDynamics:
     def set_rest(self, u, x, F, slack, s) -> None:
         """Static state: displacement u, v = 0, applied contact force F at x, slack set."""
         self.u = np.array(u, float)
-        self.v = np.zeros_like(self.u)
         self.Ku = self._Kcsr @ self.u
         self.Mv = np.zeros_like(self.u)
         self.x, self.F = float(x), float(F)
         self.slack, self.s = np.array(slack, bool), np.array(s, float)
         self.contact = self.F > 0.0
+        self._state_changed()
+
+    def _state_changed(self) -> None:
+        """Drop what is derived from the state: v, the slack count, the last contact point."""
+        self._v = None
         self._nslack = int(np.count_nonzero(self.slack))
+        self._cp = None
+        self._cp0 = self.contact_vector(self.x)[1:] if self.F else None
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocity v = M^-1 (M v) [m/s] (derived: the step carries M v, not v; computed when
+        read, ~one band solve, cached until the next step)."""
+        if self._v is None:
+            if self._Mchol is None:
+                self._Mchol = cholesky_banded(to_band(self.sys.M), lower=False,
+                                              check_finite=False)
+            self._v = cho_solve_banded((self._Mchol, False), self.Mv, check_finite=False)
+        return self._v
 
     # ------------------------------------------------------------------ helpers
     def contact_vector(self, x: float):
-        """DOF indices and Hermite weights of the contact-wire point at x [m]."""
-        hit = self._cv
-        if hit[0] == x:
-            return hit[1]
-        out = self._contact_vector(x)
-        self._cv = (x, out)
-        return out
+        """(element, its CW DOF indices, Hermite weights) of the contact-wire point at x [m]."""
+        cp = self._cp
+        if cp is not None and cp[0] == x:
+            return cp[1].e, cp[1].idx, cp[2]
+        el = self._element(x)
+        return el.e, el.idx, el.weights(x)
 
-    def _contact_vector(self, x: float):
-        e = min(max(bisect_right(self._xs, x) - 1, 0), len(self._hs) - 1)   # as Mesh.locate
-        he = self._hs[e]
-        w = np.array(hermite((x - self._xs[e]) / he, he))
-        if e in self._elem_fixed:                  # an anchored station: its weights are 0
-            w *= self._elem_free[e]
-        return e, self._elem_idx[e], w
+    def _element(self, x: float) -> "_Element":
+        """The contact-wire element under x (the last one is kept: x moves ~2 cm per step)."""
+        el = self._el
+        if el is None or not el.x0 <= x < el.x1:
+            e = min(max(bisect_right(self._xs, x) - 1, 0), len(self._hs) - 1)  # as Mesh.locate
+            el = self._el = _Element(e, self._xs, self._hs, self._elem_idx[e],
+                                     self._elem_free[e] if e in self._elem_fixed else None)
+        return el
 
     def wire_height(self, x: float) -> float:
         """Contact-wire height [m] at x [m] (Hermite interpolation)."""
@@ -310,6 +332,11 @@ class LinearDynamics:
             d = NDOF * np.asarray(nodes)
             hit = self._uplift_dofs = (key, d, self.sys.u0[d])
         return self.u[hit[1]] - hit[2]
+
+    def support_dofs(self, nodes: np.ndarray):
+        """(CW w DOFs of the stations, their static values) for the uplift outputs."""
+        d = NDOF * np.asarray(nodes)
+        return d, self.sys.u0[d]
 
     def wire_profile(self):
         """(x, z_contact_wire, z_messenger) [m] at every station."""
@@ -444,42 +471,49 @@ class LinearDynamics:
         self._known_rhs(k, b)                        # r_n of (2): all but the forces at t_n+1
         np.copyto(du, b)
         S.solve_inplace(du)                          # du_r = K_eff^-1 r_n
-        e, idx, w = self.contact_vector(x)
-        lo, m, G, Z = self._element_columns(h, S, e)
+        el = self._element(x)
+        idx, w = el.idx, el.weights(x)
+        lo, m, G, Z = el.cols if el.h == h else self._columns_of(el, h, S)
         zg = G.dot(w)                                # [z; g] = [Z_c; P] w: z = K_eff^-1 N, g = B^T z
-        g = zg[m:]
         nz = float(w.dot(Z.dot(w)))                  # N^T z
         wu = self._probe(du, idx, w)                 # c = e(u_n + du_r) in self._c; N^T (u_n + du_r)
-        c = self._c
-        delta0 = z_head - self._zc0 - wu
-        F, s, slack, contact = self._forces(S, c, g, nz, delta0)
+        F, s, slack, contact = self._forces(S, self._c, zg[m:], nz, z_head - self._zc0 - wu)
         # commit (nothing above touched the state); all updates in place
         if F:
             z = zg[:m]
             z *= F
             du[lo:lo + m] += z                       # du = du_r + F z
             b[idx] += F * w
+            self._cp0 = (idx, w)
+        else:
+            self._cp0 = None
         if slack is not self.slack:
             self._nslack = int(np.count_nonzero(slack))
         if self._nslack:
             self._add_slack(S, s, slack, du, b)
         self._update_state(k, du, b)
         self.x, self.F, self.s, self.slack, self.contact = x, F, s, slack, contact
+        self._cp = (x, el, w)
+
+    def _columns_of(self, el: "_Element", h: float, S: BandSolver):
+        el.h, el.cols = h, self._element_columns(h, S, el.e)
+        return el.cols
 
     def _known_rhs(self, k: "_StepConstants", b: np.ndarray) -> None:
         """b = 2 f0 - 2 K u_n + (4/h) M v_n + F_n N(x_n) + B_S s_n (the known part of (2))."""
         np.multiply(self.Ku, -2.0, out=b)
         b += self._f0x2
-        np.multiply(self.Mv, k.c4h, out=self._tmp)
-        b += self._tmp
-        if self.F:
-            _, idx0, w0 = self.contact_vector(self.x)
+        t = self._tmp
+        np.multiply(self.Mv, k.c4h, out=t)
+        b += t
+        if self._cp0 is not None:
+            idx0, w0 = self._cp0
             b[idx0] += self.F * w0
         if self._nslack:
             ss = self._slack_set(k.S, self.slack)
             sS = self.s[ss.S]
-            b[self.sys.dm[ss.S]] += sS
-            b[self.sys.dc[ss.S]] -= sS
+            b[ss.dm] += sS
+            b[ss.dc] -= sS
 
     def _slack_set(self, S: BandSolver, slack: np.ndarray) -> SlackSet:
         ss = S.slack_blocks.get(slack.tobytes())
@@ -487,33 +521,36 @@ class LinearDynamics:
             ss = slack_set(S.D, self.sys.kd, slack, S.slack_blocks)
         if ss.segs is None:
             ss.segs = [S.dropper_segment(j) for j in ss.S.tolist()]
+            ss.dm, ss.dc = self.sys.dm[ss.S], self.sys.dc[ss.S]
         return ss
 
     def _probe(self, du: np.ndarray, idx: np.ndarray, w: np.ndarray) -> float:
         """[e; N^T u'] = [e0; 0] + [B^T; N^T] u' for u' = u_n + du (one small sparse product):
         the dropper elongations go to self._c, N^T u' (contact-wire height - z_c0) is returned."""
         q, (ip, ind, val) = self._q, self._Q
-        np.copyto(q, self._q0)
+        q[:] = self._q0
         ind[-4:] = idx
         val[-4:] = w
         if _csr_matvec is None:                     # pragma: no cover
             q[:-1] += (self.u + du)[self.sys.dm] - (self.u + du)[self.sys.dc]
             return float(w.dot(self.u[idx] + du[idx]))
-        _csr_matvec(q.size, du.size, ip, ind, val, self.u, q)
-        _csr_matvec(q.size, du.size, ip, ind, val, du, q)
-        return float(q[-1])
+        nq, n = q.size, du.size
+        _csr_matvec(nq, n, ip, ind, val, self.u, q)
+        _csr_matvec(nq, n, ip, ind, val, du, q)
+        return q.item(-1)
 
     def _forces(self, S: BandSolver, c, g, nz, delta0):
         """(F, s, slack, contact) at t_n+1: the fast path when all droppers stay taut and the
         contact state does not change, else the active set."""
         if not self._nslack:
             contact = self.contact
-            F = delta0 / (1.0 / self.kc + nz) if contact else 0.0    # (1/k_c + N^T z) F = delta0
-            e = self._e
-            np.multiply(g, F, out=e)
-            e += c                                                    # e = c + g F
-            if (F > 0.0 if contact else not delta0 > 0.0) and e.min(initial=np.inf) > 0.0:
-                return F, self.s, self.slack, contact
+            F = delta0 / (self._inv_kc + nz) if contact else 0.0     # (1/k_c + N^T z) F = delta0
+            if F > 0.0 if contact else not delta0 > 0.0:
+                e = self._e
+                np.multiply(g, F, out=e)
+                e += c                                                # e = c + g F
+                if e.min(initial=np.inf) > 0.0:
+                    return F, self.s, self.slack, contact
         elif self.contact:
             hit = self._same_slack_set(self._slack_set(S, self.slack), c, g, nz, delta0)
             if hit is not None:
@@ -546,8 +583,8 @@ class LinearDynamics:
         """du += sum_S s_j K_eff^-1 B_j and b += B_S s (the slack droppers' corrections)."""
         ss = self._slack_set(S, slack)
         sS = s[ss.S]
-        b[self.sys.dm[ss.S]] += sS
-        b[self.sys.dc[ss.S]] -= sS
+        b[ss.dm] += sS
+        b[ss.dc] -= sS
         for (i0, seg), sv in zip(ss.segs, sS.tolist()):
             du[i0:i0 + seg.size] += sv * seg
 
@@ -563,9 +600,8 @@ class LinearDynamics:
         self.Ku += t                               # K u_n+1 = K u_n + K du
         np.multiply(Mdu, k.c2h, out=t)
         np.subtract(t, self.Mv, out=self.Mv)       # M v_n+1 = (2/h) M du - M v_n
-        np.multiply(du, k.c2h, out=t)
-        np.subtract(t, self.v, out=self.v)         # v_n+1 = (2/h) du - v_n
-        self.u += du
+        self.u += du                               # (v_n+1 = M^-1 M v_n+1 when read: ``v``)
+        self._v = None
 
     def _matvec_M(self, x: np.ndarray, out: np.ndarray) -> None:
         """out = M x without allocating (DIA kernel of scipy; public fallback)."""
@@ -591,7 +627,7 @@ class LinearDynamics:
         return T, V
 
     # ------------------------------------------------------------------ state
-    _ARRAYS = ("u", "v", "Ku", "Mv", "s")
+    _ARRAYS = ("u", "Ku", "Mv", "s")            # v = M^-1 M v is derived
 
     def get_state(self) -> dict:
         st = {k: getattr(self, k).copy() for k in self._ARRAYS}
@@ -603,8 +639,29 @@ class LinearDynamics:
         for k in self._ARRAYS:
             setattr(self, k, np.array(st[k], float))
         self.slack = np.array(st["slack"], bool)
-        self._nslack = int(np.count_nonzero(self.slack))
         self.contact, self.F, self.x = bool(st["contact"]), float(st["F"]), float(st["x"])
+        self._state_changed()
+
+
+class _Element:
+    """A contact-wire element: its x range for the pantograph, DOFs, the mask of anchored DOFs
+    (None if none) and the K_eff^-1 columns of the last step length (not state)."""
+
+    __slots__ = ("e", "x0", "x1", "xe", "he", "idx", "free", "h", "cols")
+
+    def __init__(self, e: int, xs: list, hs: list, idx: np.ndarray, free):
+        self.e, self.xe, self.he, self.idx, self.free = e, xs[e], hs[e], idx, free
+        self.x0 = xs[e] if e > 0 else -np.inf                  # bisect_right bounds, clipped
+        self.x1 = xs[e + 1] if e < len(hs) - 1 else np.inf
+        self.h, self.cols = None, None
+
+    def weights(self, x: float) -> np.ndarray:
+        """Hermite weights N at x (0 on an anchored DOF)."""
+        he = self.he
+        w = np.array(hermite((x - self.xe) / he, he))
+        if self.free is not None:
+            w *= self.free
+        return w
 
 
 class _StepConstants:

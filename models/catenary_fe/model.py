@@ -77,6 +77,9 @@ class CatenaryModel:
         self._z_head_eq = math.nan
         self._last = None            # inputs of the previous step (x, z_head) for sub-stepping
         self._t = None
+        self._L = params.line_length
+        self._sup_dofs, u_static = self.dyn.support_dofs(self._sup_nodes)
+        self._sup_u0 = u_static.tolist()             # uplift = u - u_static at these DOFs
 
     @classmethod
     def from_file(cls, path: str | Path | None = None,
@@ -115,7 +118,7 @@ class CatenaryModel:
         x = inp["x_pantograph"]
         self.dyn.solve_static(x, Fs)
         zw = self.dyn.wire_height(x)
-        self._z_head_eq = zw + Fs / self.params.contact_stiffness
+        self._z_head_eq = float(zw + Fs / self.params.contact_stiffness)
         zh = inp.get("z_head", self._z_head_eq)
         self._last = (x, zh)
         self._t = t0
@@ -132,14 +135,13 @@ class CatenaryModel:
             raise StepFailed("catenary: step() called before initialize()")
         if not (dt > 0 and math.isfinite(dt)):
             raise InputError(f"catenary: step size dt = {dt} at t = {t:.6g} s must be > 0")
-        inp = self._read(t + dt, inputs, REQUIRED_STEP_INPUTS)
-        x, zh = inp["x_pantograph"], inp["z_head"]
+        x, zh, yh = self._step_inputs(t + dt, inputs)
         hmax = self._hmax
         nsub = max(1, math.ceil(dt / hmax - 1e-9)) if hmax > 0 else 1
-        h = dt / nsub
         if nsub == 1:
-            self.dyn.advance(h, x, zh)
+            self.dyn.advance(dt, x, zh)
         else:
+            h = dt / nsub
             saved = self.dyn.get_state()
             x0, z0 = self._last
             try:
@@ -151,15 +153,33 @@ class CatenaryModel:
                 raise
         self._last = (x, zh)
         self._t = t + dt
-        return self._outputs(self.dyn.F, self.dyn.wire_height(x), x, inp.get("y_head", 0.0))
+        return self._outputs(self.dyn.F, self.dyn.wire_height(x), x, yh)
+
+    def _step_inputs(self, t: float, inputs: Mapping[str, float]) -> tuple[float, float, float]:
+        """(x_pantograph, z_head, y_head) of a step: one cheap check of all given inputs (their
+        sum is finite, x on the line); ``_read`` names the bad input if that check fails."""
+        try:
+            x, zh = float(inputs["x_pantograph"]), float(inputs["z_head"])
+            yh = float(inputs.get("y_head", 0.0))
+            ok = (0.0 <= x <= self._L
+                  and math.isfinite(zh + yh + float(inputs.get("v_head", 0.0))
+                                    + float(inputs.get("F_static", 0.0))))
+        except (KeyError, TypeError, ValueError):
+            ok = False
+        if not ok:                       # raises with the detailed message (a finite overflow of
+            inp = self._read(t, inputs, REQUIRED_STEP_INPUTS)       # the sum passes here)
+            x, zh, yh = inp["x_pantograph"], inp["z_head"], inp.get("y_head", 0.0)
+        return x, zh, yh
 
     def _outputs(self, F: float, zw: float, x: float, y_head: float) -> dict[str, float]:
-        up = self.dyn.support_uplift(self._sup_nodes).tolist()
-        return {"F_contact": float(F), "z_wire": float(zw),
+        u1, u2, u3 = self.dyn.u[self._sup_dofs].tolist()   # uplift = u - u_static at supports
+        s1, s2, s3 = self._sup_u0
+        up1, up2, up3 = u1 - s1, u2 - s2, u3 - s3
+        return {"F_contact": float(F), "z_wire": zw,
                 "y_contact": self.system.stagger_y(x) - y_head,
-                "z_head_eq": float(self._z_head_eq),
-                "uplift_support_1": up[0], "uplift_support_2": up[1],
-                "uplift_support_3": up[2], "uplift_max_analysis": max(up)}
+                "z_head_eq": self._z_head_eq,
+                "uplift_support_1": up1, "uplift_support_2": up2,
+                "uplift_support_3": up3, "uplift_max_analysis": max(up1, up2, up3)}
 
     def get_state(self) -> dict:
         """Independent, picklable copy of the complete state."""
