@@ -306,7 +306,7 @@ class VehicleTrackModel:
         if a != 0.0:
             w_new += P2 @ (0.5 * a * g).ravel()
         dn = (v * h + 0.5 * a * h * h) * tr.inv_dx                  # samples travelled
-        if frac.max() + dn < 1.0:                                    # no wheel crosses one
+        if tr.kinkless or frac.max() + dn < 1.0:      # no slope change, or no sample crossed
             return w_new
         n_cross = (pg + dn).astype(np.intp) - ja
         return w_new + self._kinks(n_cross, ja, pg, h, v, a)

@@ -97,6 +97,8 @@ class TrackProfile:
         self.zT = np.ascontiguousarray(self.z.T)
         self.slopeT = np.vstack([self.slope.T, np.zeros((1, 2))])
         self.packed = np.ascontiguousarray(np.hstack([self.zT, self.slopeT]))  # zL zR gL gR
+        # piecewise-linear profile without a slope change (e.g. a perfect track): no kinks
+        self.kinkless = not np.any(np.diff(self.slopeT, axis=0))
 
     def index(self, x: np.ndarray) -> np.ndarray:
         """Grid interval index of positions ``x`` [m] (x in [x_j, x_{j+1}) -> j)."""
