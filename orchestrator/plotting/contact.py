@@ -80,6 +80,11 @@ def plot_error_vs(xs, errors: dict[str, np.ndarray], path, xlabel: str, fits=Non
         x = np.asarray(xs[label] if isinstance(xs, dict) else xs)
         order = f" (order {fits[label]:.2f})" if fits and label in fits else ""
         ax.loglog(x, e, "o-", label=label + order)
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    for axis in (ax.xaxis, ax.yaxis):     # plain numbers at 1, 2, 5 x 10^k; no minor labels
+        axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(xlabel)
     ax.set_ylabel("relative error of the contact-force statistics")
     ax.set_title(title)
