@@ -153,8 +153,35 @@ def run_study(path: str | Path, out: str | Path, scheduler: str | None = None,
         rec.update({k: row.get(k, "") for k in SUMMARY_FIELDS})
         table.append(rec)
     write_table(out / "study.csv", table)
-    plot_sweeps(out, table, swept)
+    plot_sweeps(out, table, swept, parameter_units(scenario, swept))
     return table
+
+
+def parameter_units(scenario, keys) -> dict[str, str]:
+    """Unit of each swept ``components.<name>.parameters.<p>`` key, from the component's
+    modelDescription (for the plot labels); keys without one are left out."""
+    from fmpy import read_model_description
+
+    from .scenario import load_scenario
+    units: dict[str, str] = {}
+    try:
+        comps = {c.name: c for c in load_scenario(Path(scenario)).components}
+    except Exception:   # the runs have reported any scenario error already
+        return units
+    for key in keys:
+        parts = key.split(".")
+        comp = comps.get(parts[1]) if len(parts) == 4 and parts[0] == "components" else None
+        if comp is None or comp.fmu is None or parts[2] != "parameters":
+            continue
+        try:
+            md = read_model_description(str(comp.fmu))
+        except Exception:
+            continue
+        var = next((v for v in md.modelVariables if v.name == parts[3]), None)
+        unit = var and (var.unit or (var.declaredType.unit if var.declaredType else ""))
+        if unit:
+            units[key] = unit
+    return units
 
 
 def write_table(path: Path, table: list[dict]) -> None:
@@ -169,7 +196,8 @@ def write_table(path: Path, table: list[dict]) -> None:
         w.writerows(table)
 
 
-def plot_sweeps(out: Path, table: list[dict], swept: list[str]) -> list[Path]:
+def plot_sweeps(out: Path, table: list[dict], swept: list[str],
+                units: dict[str, str] | None = None) -> list[Path]:
     """One figure per swept parameter: F_m (with max and min) and σ against its values, one
     line per combination of the other swept parameters."""
     import matplotlib
@@ -193,7 +221,8 @@ def plot_sweeps(out: Path, table: list[dict], swept: list[str]) -> list[Path]:
                                   key=lambda kv: tuple((isinstance(v, str), v) for v in kv[0])):
             rows = sorted(rows, key=lambda r: values.index(r[key]))
             xs = [r[key] if numeric else values.index(r[key]) for r in rows]
-            label = ", ".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in zip(others, combo)) or None
+            label = ", ".join(f"{k.rsplit('.', 1)[-1]} = {v}" + (f" {units[k]}" if units and
+                              k in units else "") for k, v in zip(others, combo)) or None
             line, = ax_f.plot(xs, [float(r["mean_contact_force_N"]) for r in rows], "o-",
                               label=label)
             ax_f.fill_between(xs, [float(r["actual_min_N"]) for r in rows],
@@ -204,7 +233,7 @@ def plot_sweeps(out: Path, table: list[dict], swept: list[str]) -> list[Path]:
         for ax, ylabel in ((ax_f, "F_m [N] (band: actual min–max)"), (ax_s, "σ [N]")):
             if not numeric:
                 ax.set_xticks(range(len(values)), [str(v) for v in values])
-            ax.set_xlabel(key)
+            ax.set_xlabel(f"{key} [{units[key]}]" if units and key in units else key)
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
         if others:

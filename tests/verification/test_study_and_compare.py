@@ -51,3 +51,10 @@ def test_compare_small_grid(tmp_path):
     assert "Cheapest setting within 1 %" in (tmp_path / "compare.md").read_text()
     assert json.loads((tmp_path / "compare.json").read_text())["fitted_orders"]
     assert res["reference_setting"].startswith("GS+iter ext1")
+
+
+def test_swept_parameters_are_labelled_with_their_fmu_unit():
+    from orchestrator.study import parameter_units
+    units = parameter_units(DEMO, ["components.mass.parameters.k1", "simulation.dt",
+                                   "components.nobody.parameters.k1"])
+    assert units == {"components.mass.parameters.k1": "N/m"}
