@@ -4,11 +4,13 @@ Parsed and written with lxml and validated against the SSP 1.0 XSDs that ship wi
 Export copies each component's FMU into ``resources/`` and writes parameter values inline
 (ssd:ParameterBindings/ssd:ParameterValues/ssv:ParameterSet), the start and stop time in
 ssd:DefaultExperiment, and the master-algorithm settings in an annotation of type
-``org.pcosim.algorithm`` (other tools ignore it; libcosim is given the step on its own API).
+``org.pcosim.algorithm`` (other tools ignore it; libcosim is given the step on its own API),
+with the stop condition (``simulation.stop_when``) as a ``StopWhen`` child of it.
 """
 from __future__ import annotations
 
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 from lxml import etree
@@ -127,7 +129,7 @@ def export_ssp(system: SystemDescription, out: str | Path) -> Path:
                           stopTime=repr(sim.stop_time))
     ann = etree.SubElement(etree.SubElement(de, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
                            type=ANNOTATION)
-    etree.SubElement(ann, "Algorithm", name=alg.name, stepSize=repr(sim.dt),
+    alg_el = etree.SubElement(ann, "Algorithm", name=alg.name, stepSize=repr(sim.dt),
                      extrapolation=str(alg.extrapolation), order=" ".join(alg.order),
                      rejection=str(alg.rejection.enabled).lower(),
                      rejectionRtol=repr(alg.rejection.rtol), rejectionAtol=repr(alg.rejection.atol),
@@ -136,6 +138,11 @@ def export_ssp(system: SystemDescription, out: str | Path) -> Path:
                      feedthrough=str(alg.feedthrough).lower(),
                      dtFromTimePoints=str(alg.dt_from_time_points).lower(),
                      maxIterations=str(alg.iteration.max_iterations))
+    if sim.stop_variable:   # simulation.stop_when (libcosim ignores it and runs to stopTime)
+        side = ("above", sim.stop_above) if sim.stop_above is not None else ("below",
+                                                                             sim.stop_below)
+        etree.SubElement(alg_el, "StopWhen", variable=sim.stop_variable,
+                         **{side[0]: repr(side[1])})
     validate_ssd(root, str(out))
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".partial")
@@ -155,6 +162,10 @@ def _value(el) -> object:
         if child is not None:
             return conv(child.get("value"))
     raise ScenarioError(f"parameter {el.get('name')}: no typed value")
+
+
+def _float_or_none(text):
+    return None if text is None else float(text)
 
 
 def load_ssp(path: str | Path) -> SystemDescription:
@@ -216,5 +227,10 @@ def load_ssp(path: str | Path) -> SystemDescription:
                                         max_halvings=int(a.get("maxHalvings", 6))),
                     iteration=Iteration(enabled=a.get("iteration") == "true",
                                         max_iterations=int(a.get("maxIterations", 10))))
+                stop = a.find("StopWhen")
+                if stop is not None:
+                    sim = replace(sim, stop_variable=stop.get("variable", ""),
+                                  stop_above=_float_or_none(stop.get("above")),
+                                  stop_below=_float_or_none(stop.get("below")))
     return SystemDescription(name=root.get("name", path.stem), components=tuple(comps),
                              connections=conns, simulation=sim, algorithm=alg, source=str(path))

@@ -18,7 +18,8 @@ def test_ssp_round_trip(tmp_path, demo_fmu_dir):
     system = demo_system(demo_fmu_dir, dt=2e-3, stop_time=0.3, extrapolation=1)
     system = replace(system, components=tuple(
         replace(c, parameters={"k1": 12.0}, step_multiple=2) if c.name == "mass" else c
-        for c in system.components))
+        for c in system.components), simulation=replace(
+            system.simulation, stop_variable="mass.x1", stop_below=0.09))   # stop_when too
     back = load_ssp(export_ssp(system, tmp_path / "osc.ssp"))
     assert [c.name for c in back.components] == [c.name for c in system.components]
     assert back.component("mass").parameters == {"k1": 12.0}
@@ -29,6 +30,7 @@ def test_ssp_round_trip(tmp_path, demo_fmu_dir):
     a, _ = run_recorded(system)
     b, _ = run_recorded(back)
     assert a["mass.x1"].tobytes() == b["mass.x1"].tobytes()
+    assert a["mass.x1"][-1] < 0.09 <= a["mass.x1"][-2] and a["time"][-1] < 0.3
 
 
 def test_libcosim_matches_our_jacobi(tmp_path, demo_fmu_dir):
