@@ -341,10 +341,6 @@ class CorotationalDynamics:
         _, idx, w = self.contact_vector(self._material_x(x))
         return self.p.contact_wire_height + float(w @ self.u[idx])
 
-    def support_uplift(self, nodes):
-        d = NC * nodes + 1
-        return self.u[d] - self.u0[d]
-
     def support_dofs(self, nodes):
         """(CW vertical DOFs of the stations, their static values) for the uplift outputs."""
         d = NC * np.asarray(nodes) + 1

@@ -264,7 +264,6 @@ class LinearDynamics:
         self._cp0 = None                                # contact point at x_n, if F_n > 0
         self._Mchol = None                              # Cholesky factor of M (for v)
         self._inv_kc = 1.0 / self.kc
-        self._uplift_dofs = (None, None, None)
         mesh = sys.mesh
         self._xs, self._hs = mesh.x.tolist(), mesh.h.tolist()   # Python floats: bisect
         e = np.arange(mesh.h.size)[:, None]
@@ -323,15 +322,6 @@ class LinearDynamics:
         """Contact-wire height [m] at x [m] (Hermite interpolation)."""
         _, idx, w = self.contact_vector(x)
         return self._zc0 + float(w.dot(self.u[idx]))
-
-    def support_uplift(self, nodes: np.ndarray) -> np.ndarray:
-        """Contact-wire displacement at the given stations relative to the static state [m]."""
-        key = nodes.tobytes()
-        hit = self._uplift_dofs
-        if hit[0] != key:                          # DOFs and static values cached per node set
-            d = NDOF * np.asarray(nodes)
-            hit = self._uplift_dofs = (key, d, self.sys.u0[d])
-        return self.u[hit[1]] - hit[2]
 
     def support_dofs(self, nodes: np.ndarray):
         """(CW w DOFs of the stations, their static values) for the uplift outputs."""
