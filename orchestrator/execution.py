@@ -25,6 +25,7 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -73,6 +74,16 @@ def open_slave(comp, build_missing: bool = True) -> Slave:
         if path.parent.resolve() == DEFAULT_OUT.resolve() and path.stem in available_wrappers():
             build_fmu(path.stem, DEFAULT_OUT)
     return FmuSlave(comp.name, path)
+
+
+class _Macro(NamedTuple):
+    """A multi-rate slave's macro step: its outputs go linearly from y0 to y0 + dy."""
+    t0: float            # start [s]
+    t1: float            # end [s]
+    end_ticks: int       # end in master ticks
+    y0: np.ndarray
+    dy: np.ndarray
+    buf: np.ndarray      # work array of the interpolation
 
 
 class Execution:
@@ -196,8 +207,7 @@ class Execution:
         needs_rollback = alg.rejection.enabled or alg.iteration.enabled
         self.multiple = {k: max(1, int(c.step_multiple)) for k, c in enumerate(sysd.components)}
         self.slow = {k for k, m in self.multiple.items() if m > 1}
-        # slow slave -> (t_start, t_end, y_start, y_end - y_start, end in ticks, work buffer)
-        self._macro = {}
+        self._macro: dict[int, _Macro] = {}   # slow slave -> its current macro step
         self._slow_sorted = sorted(self.slow)
         self.deferred = {k for k, s in enumerate(self.slaves)
                          if needs_rollback and not s.can_rollback and k not in self.slow}
@@ -228,10 +238,10 @@ class Execution:
 
     def read_outputs(self, k: int) -> None:
         if k in self.slow and k in self._macro:   # interpolated within its macro step
-            ta, tb, ya, dy, _, buf = self._macro[k]
-            np.multiply(dy, (self._t_end - ta) / (tb - ta), out=buf)   # ya + w (yb - ya)
-            buf += ya
-            self.y_new[self.out_idx[k]] = buf
+            m = self._macro[k]
+            np.multiply(m.dy, (self._t_end - m.t0) / (m.t1 - m.t0), out=m.buf)   # y0 + w dy
+            np.add(m.buf, m.y0, out=m.buf)
+            self.y_new[self.out_idx[k]] = m.buf
             return
         if len(self.out_idx[k]):
             self.slaves[k].get_real(self.out_vrs[k], self.out_buf[k])
@@ -426,7 +436,7 @@ class Execution:
         t_ticks = self.t_ticks
         for k in self._slow_sorted:
             macro = self._macro.get(k)
-            if macro is not None and macro[4] > t_ticks:
+            if macro is not None and macro.end_ticks > t_ticks:
                 continue
             dt_ticks = min(self.multiple[k] * self.dt_ticks, self.stop_ticks - t_ticks)
             t, dt = to_seconds(t_ticks), to_seconds(dt_ticks)
@@ -441,8 +451,8 @@ class Execution:
                                  "not retried")
             y_start = self.y_new[self.out_idx[k]].copy()
             y_end = self.slaves[k].get_real(self.out_vrs[k], self.out_buf[k]).copy()
-            self._macro[k] = (t, to_seconds(t_ticks + dt_ticks), y_start, y_end - y_start,
-                              t_ticks + dt_ticks, np.empty_like(y_start))
+            self._macro[k] = _Macro(t, to_seconds(t_ticks + dt_ticks), t_ticks + dt_ticks,
+                                    y_start, y_end - y_start, np.empty_like(y_start))
 
     def step(self) -> None:
         """One communication step of the base size (the last one is clipped to stop_time).

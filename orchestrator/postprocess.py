@@ -9,31 +9,33 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def check_report(system) -> None:
-    """Check the [report] section before a run, so that a typo costs no simulation."""
+KINDS = ("pantograph-catenary",)
+
+
+def report_kind(system) -> str | None:
+    """The scenario's ``[report] kind`` (None: no report); an unknown kind is an error."""
     kind = (system.extras or {}).get("report", {}).get("kind")
-    if kind == "pantograph-catenary":
-        from .report import check_config
-        check_config(system)
-    elif kind:
+    if kind and kind not in KINDS:
         from .errors import ScenarioError
         raise ScenarioError(f"{system.source}: 'report.kind' = {kind!r} is unknown "
-                            "(known: 'pantograph-catenary')")
+                            f"(known: {', '.join(repr(k) for k in KINDS)})")
+    return kind or None
+
+
+def check_report(system) -> None:
+    """Check the [report] section before a run, so that a typo costs no simulation."""
+    if report_kind(system) == "pantograph-catenary":
+        from .report import check_config
+        check_config(system)
 
 
 def postprocess(system, csv_path: Path, out: Path, stats: dict | None = None) -> dict:
-    report = system.extras.get("report", {}) if system.extras else {}
-    kind = report.get("kind")
-    if not kind:
+    if report_kind(system) is None:
         return {}
-    if kind == "pantograph-catenary":
-        from .report import pantograph_catenary_report
-        try:
-            return pantograph_catenary_report(system, csv_path, out, stats)
-        except ValueError as exc:  # e.g. a shortened run that never reached the section
-            import sys
-            print(f"pcosim: warning: no quality figures: {exc}", file=sys.stderr)
-            return {"report_error": str(exc)}
-    from .errors import ScenarioError
-    raise ScenarioError(f"{system.source}: 'report.kind' = {kind!r} is unknown "
-                        "(known: 'pantograph-catenary')")
+    from .report import pantograph_catenary_report
+    try:
+        return pantograph_catenary_report(system, csv_path, out, stats)
+    except ValueError as exc:  # e.g. a shortened run that never reached the section
+        import sys
+        print(f"pcosim: warning: no quality figures: {exc}", file=sys.stderr)
+        return {"report_error": str(exc)}

@@ -90,14 +90,14 @@ def evaluate(system, data: dict[str, np.ndarray]) -> dict:
 def check_config(system) -> None:
     """Refuse a bad [report] section before the run (keys, criteria, ranges)."""
     cfg = _config(system)
-    criteria_rows(cfg, {k: 0.0 for k in FIGURES}, system.source, check_only=True)
+    criteria_rows(cfg, dict.fromkeys(FIGURES, 0.0), system.source)
 
 
-def criteria_rows(cfg, q, source="scenario", check_only=False) -> list[dict]:
+def criteria_rows(cfg, q, source="scenario") -> list[dict]:
     """The criteria table: the EN 50367 limits of the study, or the scenario's own ranges."""
     kind = cfg.get("criteria", "en50367")
     if kind == "en50367":
-        return [] if check_only else en50367_checks(q)
+        return en50367_checks(q)
     if kind == "ranges":
         ranges = cfg.get("ranges")
         if not isinstance(ranges, dict) or not ranges:

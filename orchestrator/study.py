@@ -158,10 +158,9 @@ def run_study(path: str | Path, out: str | Path, scheduler: str | None = None,
 
 
 def parameter_units(scenario, keys) -> dict[str, str]:
-    """Unit of each swept ``components.<name>.parameters.<p>`` key, from the component's
-    modelDescription (for the plot labels); keys without one are left out."""
-    from fmpy import read_model_description
-
+    """Unit of each swept ``components.<name>.parameters.<p>`` key, as the component's slave
+    declares it (for the plot labels); keys without one are left out."""
+    from .execution import open_slave
     from .scenario import load_scenario
     units: dict[str, str] = {}
     try:
@@ -171,16 +170,14 @@ def parameter_units(scenario, keys) -> dict[str, str]:
     for key in keys:
         parts = key.split(".")
         comp = comps.get(parts[1]) if len(parts) == 4 and parts[0] == "components" else None
-        if comp is None or comp.fmu is None or parts[2] != "parameters":
+        if comp is None or parts[2] != "parameters":
             continue
         try:
-            md = read_model_description(str(comp.fmu))
+            var = open_slave(comp, build_missing=False).variables.get(parts[3])
         except Exception:
             continue
-        var = next((v for v in md.modelVariables if v.name == parts[3]), None)
-        unit = var and (var.unit or (var.declaredType.unit if var.declaredType else ""))
-        if unit:
-            units[key] = unit
+        if var is not None and var.unit:
+            units[key] = var.unit
     return units
 
 
