@@ -435,8 +435,8 @@ class PantographMBModel:
         StepFailed (Newton failure even after Exudyn's step reduction) restores the state of t.
 
         Hot path (~30 us around SolveSteps with 30 changing inputs, mostly the Exudyn setter and
-        getter calls, ~1.5 us each): the state of t + dt is read once after the solve (one GetSystemState + algorithmic and current accelerations); it
-        gives the outputs and is kept as the rollback snapshot of the next step (nothing
+        getter calls, ~1.5 us each): the state of t + dt is read once after the solve (one
+        GetSystemState + algorithmic and current accelerations); it gives the outputs and is kept as the rollback snapshot of the next step (nothing
         changes the Exudyn state between two steps: get_state/set_state/initialize replace the
         snapshot, static_force_at drops it; a step whose t is not the model's time takes a
         fresh one).
@@ -452,14 +452,11 @@ class PantographMBModel:
         self._set_loads(inputs)
         z_base = get("z_base", self.z_base0)
         dz1 = z_base - self.z_base0
-        offs = self.base_offsets
-        dz0 = offs[1]
+        dz0 = self.base_offsets[1]
         t1 = t + dt
         try:
             if dt <= self._dt_solver_1:
-                if dz1 != dz0:
-                    self._set_object(self._base_z, "offset", dz1)
-                    offs[1] = dz1
+                self._set_base(dz1)
                 self._solve_to(t1, t)
             else:
                 n_sub = math.ceil(dt / self.params.dt_solver - 1e-9)
@@ -473,11 +470,8 @@ class PantographMBModel:
             self.set_state(snap)
             raise
         self.t = t1
-        system = self._get_system_state()        # [ODE2, ODE2_t, ODE1, AE, data]: new arrays
-        self._snap = {"system": system, "a_alg": self._get_a_alg(),
-                      "ode2_tt": self._get_ode2_tt(), "ae": system[3], "t": t1,
-                      "base_offsets": offs[:]}
-        return self._head_outputs(system[0], system[1], z_base, get)
+        self._snap = snap = self._snapshot()     # outputs and the next step's rollback state
+        return self._head_outputs(snap["system"][0], snap["system"][1], z_base, get)
 
     def _solve_to(self, t_end: float, t: float) -> None:
         self._it.endTime = t_end
@@ -507,15 +501,10 @@ class PantographMBModel:
     # ------------------------------------------------------------------------------- state --
     def _snapshot(self) -> dict:
         """Fresh copies of everything the solver carries between steps (Exudyn returns new
-        lists / arrays); ``step`` builds the same dict from the state it reads after the
-        solve."""
-        sd = self.mbs.systemData
-        system = sd.GetSystemState()        # [ODE2, ODE2_t, ODE1, AE, data]
-        return {"system": system,
-                "a_alg": self.solver.GetAAlgorithmic(),
-                "ode2_tt": sd.GetODE2Coordinates_tt(),
-                "ae": system[3],
-                "t": self.t, "base_offsets": list(self.base_offsets)}
+        lists / arrays)."""
+        system = self._get_system_state()        # [ODE2, ODE2_t, ODE1, AE, data]
+        return {"system": system, "a_alg": self._get_a_alg(), "ode2_tt": self._get_ode2_tt(),
+                "ae": system[3], "t": self.t, "base_offsets": list(self.base_offsets)}
 
     def get_state(self) -> dict:
         """Complete, independent state: Exudyn system state + generalized-alpha algorithmic
@@ -605,17 +594,9 @@ class PantographMBModel:
     def _head_outputs(self, q, v, z_base, get) -> dict:
         """Output ports from the ODE2 coordinates q and velocities v (arrays), the mount height
         z_base and inputs.get (strip_state, then the roll rotation about the mount)."""
-        i = self._strip_i
-        _, z0, a0 = self._strip_ref
-        sx, sz = self._strip_loc
-        a = a0 + q.item(i + 2)
-        c, s_ = math.cos(a), math.sin(a)
-        vz = v.item(i + 1) + v.item(i + 2) * (c * sx - s_ * sz)
-        h = z0 + q.item(i + 1) + (s_ * sx + c * sz) - self.base_offsets[1]  # strip above mount
+        _, z, _, vz = self._strip(q, v)
+        h = z - self.base_offsets[1]              # strip above the mount in the pantograph plane
         phi = get("phi_base", 0.0)
-        if phi == 0.0:
-            return {"z_head": float(z_base + h), "v_head": vz,
-                    "y_head": float(get("y_base", 0.0)), "F_static": self._F_static}
         return {"z_head": float(z_base + h * math.cos(phi)), "v_head": vz,
                 "y_head": float(get("y_base", 0.0) - h * math.sin(phi)),
                 "F_static": self._F_static}
