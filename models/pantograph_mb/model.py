@@ -27,7 +27,6 @@ against the EN 50318 lumped model.
 from __future__ import annotations
 
 import math
-from math import isfinite as _isfinite
 
 import numpy as np
 
@@ -441,11 +440,8 @@ class PantographMBModel:
         snapshot, static_force_at drops it; a step whose t is not the model's time takes a
         fresh one).
         """
-        # all inputs finite (a NaN/inf makes the sum non-finite; an overflowing sum of finite
-        # values only costs the detailed check) and F_contact >= 0
+        check_inputs(inputs, t)
         get = inputs.get
-        if not (_isfinite(sum(inputs.values())) and get("F_contact", 0.0) >= 0.0):
-            check_inputs(inputs, t)
         snap = self._snap
         if snap is None or abs(t - self.t) > 1e-9 * dt:
             snap = self._snapshot()

@@ -5,6 +5,10 @@ order (value references are append-only).
 """
 from __future__ import annotations
 
+import math
+
+from ..common.errors import InputError
+
 COMPONENTS = ("frame", "lower_arm", "lower_link", "upper_arm", "upper_link", "head", "wings")
 _AXES = {"x": "+x direction of travel", "y": "+y lateral (left)", "z": "+z up"}
 
@@ -46,8 +50,6 @@ def pantograph_port_rows(model: str) -> tuple:
 
 def check_inputs(inputs: dict, t: float) -> None:
     """Every input finite and ``F_contact`` >= 0 (a magnitude); InputError naming input and time."""
-    import math
-    from ..common.errors import InputError
     if not math.isfinite(sum(inputs.values())):     # one pass; names the culprit only then
         for name, v in inputs.items():
             if not math.isfinite(v):
