@@ -14,7 +14,9 @@ Element matrices (cubic Hermite shape functions, length h; Przemieniecki 1968, C
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -80,10 +82,18 @@ class Mesh:
     def n_dof(self) -> int:
         return NDOF * self.x.size
 
+    @cached_property
+    def x_list(self) -> list[float]:
+        """The station positions as Python floats (for bisect)."""
+        return self.x.tolist()
+
+    def element_index(self, xq: float) -> int:
+        """Index of the element containing xq [m] (the first / last one beyond the ends)."""
+        return min(max(bisect_right(self.x_list, xq) - 1, 0), self.h.size - 1)
+
     def locate(self, xq: float) -> tuple[int, float]:
         """Element index and local coordinate xi in [0, 1] of position xq [m]."""
-        e = int(np.searchsorted(self.x, xq, side="right")) - 1
-        e = min(max(e, 0), self.h.size - 1)
+        e = self.element_index(xq)
         return e, (xq - self.x[e]) / self.h[e]
 
 

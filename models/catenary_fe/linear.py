@@ -22,8 +22,6 @@ refactorisation); du = du_r + F z + sum_S s_j K_eff^-1 B_j (columns cached).
 """
 from __future__ import annotations
 
-from bisect import bisect_right
-
 import numpy as np
 from scipy.linalg import cho_solve_banded, cholesky_banded
 from scipy.linalg.blas import dtbsv
@@ -106,8 +104,7 @@ class BandSolver:
         """A^-1 B_j (cached; the cache is not state: a column is the same bits whenever made)."""
         col = self._cols.get(j)
         if col is None:
-            if len(self._cols) >= 128:
-                self._cols.clear()
+            _make_room(self._cols, 128)
             col = np.zeros(self.chol.shape[1])
             col[self.dm[j]] = 1.0
             col[self.dc[j]] = -1.0
@@ -120,8 +117,7 @@ class BandSolver:
         column decays exponentially away from the dropper (see ``_node_columns``)."""
         hit = self._segs.get(j)
         if hit is None:
-            if len(self._segs) >= 128:
-                self._segs.clear()
+            _make_room(self._segs, 128)
             col = self.dropper_column(j)
             big = np.flatnonzero(np.abs(col) > 1e-18 * np.abs(col).max())
             hit = (int(big[0]), col[big[0]:big[-1] + 1].copy())
@@ -186,8 +182,7 @@ def slack_set(D, kd, slack, blocks: dict) -> SlackSet:
     """The ``SlackSet`` of a slack mask (cached in ``blocks`` by the mask's bytes)."""
     hit = blocks.get(slack.tobytes())
     if hit is None:
-        if len(blocks) >= 64:
-            blocks.clear()
+        _make_room(blocks, 64)
         hit = SlackSet(D, kd, slack)
         blocks[hit.key] = hit
     return hit
@@ -265,7 +260,7 @@ class LinearDynamics:
         self._Mchol = None                              # Cholesky factor of M (for v)
         self._inv_kc = 1.0 / self.kc
         mesh = sys.mesh
-        self._xs, self._hs = mesh.x.tolist(), mesh.h.tolist()   # Python floats: bisect
+        self._xs, self._hs = mesh.x_list, mesh.h.tolist()   # Python floats for _Element
         e = np.arange(mesh.h.size)[:, None]
         self._elem_idx = NDOF * e + np.array([0, 1, NDOF, NDOF + 1])   # CW DOFs per element
         self._elem_free = self._free[self._elem_idx]
@@ -313,7 +308,7 @@ class LinearDynamics:
         """The contact-wire element under x (the last one is kept: x moves ~2 cm per step)."""
         el = self._el
         if el is None or not el.x0 <= x < el.x1:
-            e = min(max(bisect_right(self._xs, x) - 1, 0), len(self._hs) - 1)  # as Mesh.locate
+            e = self.sys.mesh.element_index(x)
             el = self._el = _Element(e, self._xs, self._hs, self._elem_idx[e],
                                      self._elem_free[e] if e in self._elem_fixed else None)
         return el
@@ -456,7 +451,7 @@ class LinearDynamics:
     def advance(self, h: float, x: float, z_head: float) -> None:
         """One step of length h [s], head at z_head [m] over x [m] at the end of the step.
         Raises StepFailed with the state unchanged."""
-        k = self._plans.get(h) or self._step_constants(h)
+        k = self._step_constants(h)
         S, b, du = k.S, self._b, self._du
         self._known_rhs(k, b)                        # r_n of (2): all but the forces at t_n+1
         np.copyto(du, b)
@@ -506,9 +501,7 @@ class LinearDynamics:
             b[ss.dc] -= sS
 
     def _slack_set(self, S: BandSolver, slack: np.ndarray) -> SlackSet:
-        ss = S.slack_blocks.get(slack.tobytes())
-        if ss is None:
-            ss = slack_set(S.D, self.sys.kd, slack, S.slack_blocks)
+        ss = slack_set(S.D, self.sys.kd, slack, S.slack_blocks)
         if ss.segs is None:
             ss.segs = [S.dropper_segment(j) for j in ss.S.tolist()]
             ss.dm, ss.dc = self.sys.dm[ss.S], self.sys.dc[ss.S]
@@ -557,7 +550,7 @@ class LinearDynamics:
         s_S = -(y_c + F y_g)."""
         cS, gS = c[ss.S], g[ss.S]
         yc, yg = ss.Ainv.dot(cS), ss.Ainv.dot(gS)
-        F = (delta0 + float(gS.dot(yc))) / (1.0 / self.kc + nz - float(gS.dot(yg)))
+        F = (delta0 + float(gS.dot(yc))) / (self._inv_kc + nz - float(gS.dot(yg)))
         yg *= F
         yg += yc
         sS = np.negative(yg, out=yg)
@@ -579,7 +572,7 @@ class LinearDynamics:
             du[i0:i0 + seg.size] += sv * seg
 
     def _update_state(self, k: "_StepConstants", du: np.ndarray, b: np.ndarray) -> None:
-        """u, v, K u, M v at t_n+1 from du and b = K_eff du, in place (numpy ufuncs, single-
+        """u, K u, M v at t_n+1 from du and b = K_eff du, in place (numpy ufuncs, single-
         threaded: OpenBLAS' threaded daxpy was 20x slower on a shared 2-core machine above ~10^4
         entries)."""
         Mdu, t = self._Mdu, self._tmp
