@@ -4,15 +4,13 @@ three-mass variant), with the same ports as `pantograph_mb` (swap one for the ot
 No physics here: the shared port table and the factory of models/pantograph_mb/lumped.py.
 """
 
-from .slave_base import FmuSpec, Parameter, Port, sibling_loader
+from .slave_base import FmuSpec, Parameter, ports_from_rows, sibling_loader
 
 
 def _ports(model: str) -> tuple:
     # the port table lives beside the cores (plain data); the sibling loader finds this FMU's copy
-    pantograph_port_rows = sibling_loader(__package__)("pantograph_mb.ports").pantograph_port_rows
-    # F_contact is a magnitude: declared min 0, so a master never extrapolates it below 0
-    return tuple(Port(n, c, u, d, start=st, min=0.0 if n == "F_contact" else None)
-                 for n, c, u, d, st in pantograph_port_rows(model))
+    table = sibling_loader(__package__)("pantograph_mb.ports")
+    return ports_from_rows(table.pantograph_port_rows(model), table.INPUT_MINIMA)
 
 
 SPEC = FmuSpec(

@@ -134,6 +134,13 @@ class FmuSpec:
         return tuple(p for p in self.ports if p.causality == "output")
 
 
+def ports_from_rows(rows, minima: dict[str, float] | None = None) -> tuple[Port, ...]:
+    """Ports from plain (name, causality, unit, description, start) rows, as a model's port
+    table gives them; ``minima``: declared lower bounds by port name."""
+    minima = minima or {}
+    return tuple(Port(n, c, u, d, start=st, min=minima.get(n)) for n, c, u, d, st in rows)
+
+
 def default_parameters(spec: FmuSpec) -> dict[str, Any]:
     return {p.name: p.default for p in spec.parameters}
 

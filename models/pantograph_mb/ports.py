@@ -48,6 +48,11 @@ def pantograph_port_rows(model: str) -> tuple:
     )
 
 
+# declared lower bounds of inputs: F_contact is a magnitude (check_inputs refuses < 0; a master
+# keeps what it extrapolates inside the declared range)
+INPUT_MINIMA = {"F_contact": 0.0}
+
+
 def check_inputs(inputs: dict, t: float) -> None:
     """Every input finite and ``F_contact`` >= 0 (a magnitude); InputError naming input and time."""
     if not math.isfinite(sum(inputs.values())):     # one pass; names the culprit only then
