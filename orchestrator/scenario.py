@@ -116,15 +116,21 @@ def resolve_fmu(value: str, base: Path) -> Path:
     return PROJECT_FMU_DIR / f"{value}.fmu"
 
 
+def read_toml(path: Path, kind: str) -> dict:
+    """The table of a TOML file; ScenarioError if it is missing or not TOML (``kind``: what the
+    file is, for the message)."""
+    if not path.is_file():
+        raise ScenarioError(f"{kind} file not found: {path}")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+
+
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> SystemDescription:
     """Read and check a scenario file; ``overrides`` are dotted keys applied before checking."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"scenario file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "scenario")
     for dotted, value in (overrides or {}).items():
         node = data
         parts = dotted.split(".")

@@ -26,11 +26,11 @@ import csv
 import hashlib
 import itertools
 import json
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from .errors import ScenarioError, did_you_mean
+from .scenario import read_toml
 
 STUDY_KEYS = {"name", "scenario", "settings", "sweep", "description"}
 SUMMARY_FIELDS = ("mean_contact_force_N", "std_contact_force_N", "statistical_max_N",
@@ -47,12 +47,7 @@ def run_id(overrides: dict[str, Any]) -> str:
 def load_study(path: str | Path) -> tuple[dict, Path, list[dict]]:
     """(study table, scenario path, list of override dicts — one per run)."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"study file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "study")
     for key in data:
         if key not in STUDY_KEYS:
             raise ScenarioError(f"{path}: unknown key '{key}'{did_you_mean(key, STUDY_KEYS)}")
