@@ -269,6 +269,9 @@ def _drop_component(table: dict, name: str) -> None:
     alg = table.get("algorithm", {})
     if "order" in alg:
         alg["order"] = [o for o in alg["order"] if o != name]
+    if isinstance(alg.get("power_bonds"), list):
+        alg["power_bonds"] = [b for b in alg["power_bonds"] if not (isinstance(b, dict) and any(
+            str(b.get(k, "")).startswith(prefix) for k in ("force", "velocity")))]
     rec = table.get("record", {})
     if "variables" in rec:
         rec["variables"] = [v for v in rec["variables"] if not str(v).startswith(prefix)]

@@ -81,3 +81,16 @@ def test_a_study_run_identity_covers_the_base_file(tmp_path):
     before = run_id(run_identity(var, {}, system))
     base.write_text(base.read_text() + 'parameters = { k1 = 2.0 }\n')
     assert run_id(run_identity(var, {}, load_scenario(var))) != before
+
+
+def test_removing_a_component_drops_the_power_bonds_that_name_it(tmp_path):
+    base = _write(tmp_path / "base.toml", (SCEN / "seed_160kmh.toml").read_text().replace(
+        "[algorithm]", "[algorithm]\npower_bonds = [{force = \"catenary.F_contact\", "
+        "velocity = \"pantograph.v_head\"}, {force = \"aero.F_aero_z\", "
+        "velocity = \"pantograph.v_head\"}]", 1).replace('"../', f'"{SCEN.parent}/'))
+    kept = load_scenario(_write(tmp_path / "var.toml", 'extends = "base.toml"\n'))
+    assert len(kept.algorithm.power_bonds) == 2
+    var = load_scenario(_write(tmp_path / "var2.toml", 'extends = "base.toml"\n'
+                               'remove_components = ["aero"]\n'))
+    assert [(b.force, b.velocity) for b in var.algorithm.power_bonds] == \
+        [("catenary.F_contact", "pantograph.v_head")]
