@@ -130,10 +130,23 @@ def test_fmpy_validation_and_schema_find_no_problem(name, native_dir):
     assert f"binaries/linux64/{name}.so" in names
 
 
+def _all_platform_fmu(name: str, tmp_path: Path) -> Path:
+    """The FMU `pcosim build` made (fmus/build/) if it is the build of today's sources (its GUID
+    is their digest) with every platform's binary; otherwise a fresh all-platform build."""
+    from fmpy import read_model_description
+    built = Path(__file__).resolve().parents[2] / "fmus" / "build" / f"{name}.fmu"
+    if built.exists() and read_model_description(str(built)).guid == content_guid(NATIVE_FMUS[name]):
+        with zipfile.ZipFile(built) as zf:
+            have = {n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/")}
+        if {"linux64", "win64", "darwin64"} <= have:
+            return built
+    return build_native_fmu(name, tmp_path)
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(zig_command() is None, reason="ziglang not installed")
 def test_every_platform_binary_exports_fmi_and_linux_needs_only_old_glibc(tmp_path):
-    fmu = build_native_fmu("pantograph_lumped", tmp_path)     # all platforms, checked at build
+    fmu = _all_platform_fmu("pantograph_lumped", tmp_path)    # all platforms, checked at build
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp_path / "x")
     b = tmp_path / "x" / "binaries"
