@@ -39,14 +39,14 @@ scenario = "{DEMO}"
 @pytest.mark.slow
 def test_compare_small_grid(tmp_path):
     from pcosim.compare import run_compare
-    res = run_compare(SMALL, tmp_path, dts=(4e-4, 2e-4), algorithms=("gauss-seidel",),
-                      extrapolations=(0, 1), iterations=(False,), reference_dt=1e-4)
+    res = run_compare(SMALL, tmp_path, dts=(8e-4, 4e-4), algorithms=("gauss-seidel",),
+                      extrapolations=(0, 1), iterations=(False,), reference_dt=2e-4)
     rows = list(csv.DictReader((tmp_path / "compare.csv").open()))
     assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
     errors = {(r["setting"], float(r["simulation.dt"])): float(r["error"]) for r in rows}
     # each setting gets closer to the reference as dt shrinks
     for setting in ("GS ext0", "GS ext1"):
-        assert errors[(setting, 2e-4)] < errors[(setting, 4e-4)]
+        assert errors[(setting, 4e-4)] < errors[(setting, 8e-4)]
     assert (tmp_path / "error_vs_dt.png").stat().st_size > 5000
     assert "Cheapest setting within 1 %" in (tmp_path / "compare.md").read_text()
     assert json.loads((tmp_path / "compare.json").read_text())["fitted_orders"]
