@@ -1,7 +1,7 @@
 """The study's case, exported with `pcosim export-ssp`, run by libcosim: same contact-force
 statistics as our master with the same fixed-step Jacobi settings.
 
-Shortened so the test stays affordable: the train starts at x = 200 m (in static equilibrium
+Shortened so the test stays affordable: the train starts at x = 228 m (in static equilibrium
 there) and runs 20 m past the analysis section (240-360 m). Both tools run the same FMUs.
 """
 from dataclasses import replace
@@ -32,7 +32,7 @@ def test_seed_case_in_libcosim_gives_our_statistics(tmp_path):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
     from cosim.slaves import FmuSlave
-    x0, v, dt = 200.0, 160 / 3.6, 2e-4
+    x0, v, dt = 228.0, 160 / 3.6, 4e-4    # 3.42 s: a whole number of steps
     system = load_scenario(ROOT / "scenarios" / "seed_160kmh.toml", {
         "components.vehicle.parameters.x0": x0, "simulation.dt": dt,
         "simulation.stop_time": round((380.0 - x0) / v, 3),
