@@ -101,8 +101,9 @@ def _copy_tree(src: Path, dst: Path) -> None:
 
 
 def source_digest(source_root: Path, name: str, spec) -> str:
-    """sha256 of everything an FMU's build is made from: the model packages, the wrapper,
-    slave_base, pythonfmu, the builder and the native entry source, and the build interpreter.
+    """sha256 of everything an FMU's build is made from: the model packages, the wrapper (and the
+    wrappers it imports), runtime, slave_base, ports, pythonfmu, the builder and the native entry
+    source, and the build interpreter.
     Its first characters are the build id: the same sources give the same package names, GUID
     and bytes; different sources never share a package name (isolation)."""
     h = hashlib.sha256()
@@ -114,7 +115,9 @@ def source_digest(source_root: Path, name: str, spec) -> str:
                   and not any(part in ("__pycache__", "build", "tests")
                               for part in f.relative_to(source_root).parts)
                   and f.suffix != ".pyc"]
-    files += [source_root / "fmus" / n for n in ("__init__.py", "slave_base.py", f"{name}.py")]
+    files += [source_root / "fmus" / n for n in ("__init__.py", "runtime.py", "slave_base.py",
+                                                 "ports.py", f"{name}.py",
+                                                 *(f"{w}.py" for w in spec.wrappers))]
     files += sorted(pythonfmu_dir.glob("*.py"))
     files += [here / "build.py", here / "native.py", here / "units.py",
               here / "native" / "pcosim_fmu_entry.c"]
@@ -150,7 +153,8 @@ def _stage(source_root: Path, name: str, spec, tmp: Path, pkg: str, build_id: st
             raise BuildError(f"FMU {name}: model package models/{sub} not found")
         _copy_tree(models_src / sub, root / "models" / sub)
     (root / "fmus").mkdir()
-    for f in ("__init__.py", "runtime.py", "slave_base.py", "ports.py", f"{name}.py"):
+    for f in ("__init__.py", "runtime.py", "slave_base.py", "ports.py", f"{name}.py",
+              *(f"{w}.py" for w in spec.wrappers)):
         shutil.copy2(source_root / "fmus" / f, root / "fmus" / f)
     pythonfmu_dir = Path(importlib.import_module("pythonfmu").__file__).parent
     (root / "pythonfmu").mkdir()

@@ -58,6 +58,6 @@ def data_file_overrides(params) -> dict:
         ov["numerics.time_step_s"] = float(params["dt_internal"])
     if float(params["element_length"]) != 0.0:
         ov["numerics.element_length_m"] = float(params["element_length"])
-    if not math.isnan(float(params["presag"])):
+    if not math.isnan(float(params.get("presag", math.nan))):
         ov["presag_m"] = float(params["presag"])
     return ov

@@ -21,6 +21,7 @@ SPEC = FmuSpec(
     calculated=ports.CATENARY_CALCULATED,
     parameters=_SINGLE.parameters,
     models=("catenary_fe",),
+    wrappers=("catenary",),
     default_step=2.0e-4,
 )
 

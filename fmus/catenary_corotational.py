@@ -7,6 +7,7 @@ Parameters left at their "from the data file" value (empty string, 0) take the d
 """
 
 from . import ports
+from .catenary import data_file_overrides
 from .slave_base import FmuSpec, Parameter
 
 SPEC = FmuSpec(
@@ -31,23 +32,14 @@ SPEC = FmuSpec(
                   "0.5 m)", "m"),
     ),
     models=("catenary_fe",),
+    wrappers=("catenary",),
     default_step=2.0e-4,
 )
 
 
 def make_core(load, params, resources):
-    """CatenaryModel from the data file with the non-default parameters as overrides."""
+    """CatenaryModel from the data file with the non-default parameters as overrides (mapped to
+    data-file keys as fmus/catenary.py does)."""
     model = load("catenary_fe.model")
     path = params["config_file"] or model.DEFAULT_FILE
-    ov = {}
-    if int(params["n_spans"]) != 0:
-        ov["n_spans"] = int(params["n_spans"])
-    if float(params["k_contact"]) != 0.0:
-        ov["contact_stiffness_N_per_m"] = float(params["k_contact"])
-    if params["formulation"]:
-        ov["numerics.formulation"] = params["formulation"]
-    if float(params["dt_internal"]) != 0.0:
-        ov["numerics.time_step_s"] = float(params["dt_internal"])
-    if float(params["element_length"]) != 0.0:
-        ov["numerics.element_length_m"] = float(params["element_length"])
-    return model.CatenaryModel.from_file(path, ov)
+    return model.CatenaryModel.from_file(path, data_file_overrides(params))

@@ -141,6 +141,8 @@ class FmuSpec:
     author: str = "pcosim developers"
     version: str = "0.1.0"
     default_step: float = 1.0e-3
+    # other wrapper modules of fmus/ this wrapper imports (the build copies them beside it)
+    wrappers: tuple[str, ...] = ()
     # Extra names allowed in the state the core exposes; purely documentation.
     notes: str = field(default="", compare=False)
 
