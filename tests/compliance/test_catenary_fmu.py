@@ -9,13 +9,13 @@ from fmpy.fmi2 import FMU2Slave                                       # noqa: E4
 from fmpy.validation import validate_fmu                              # noqa: E402
 
 from fmus import catenary as wrapper                                  # noqa: E402
-from fmus.build import build_fmu                                      # noqa: E402
+from tests.native_fmus import native_fmu                              # noqa: E402
 from models.catenary_fe.model import OUTPUTS, CatenaryModel           # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
-    return build_fmu("catenary", tmp_path_factory.mktemp("catenary_fmu"))
+def fmu_path():
+    return native_fmu("catenary")
 
 
 _UNZIPPED = {}

@@ -9,7 +9,7 @@ from fmpy import read_model_description                               # noqa: E4
 from fmpy.validation import validate_fmu                              # noqa: E402
 
 from fmus import pantograph_lumped, pantograph_mb                     # noqa: E402
-from fmus.build import build_fmu                                      # noqa: E402
+from tests.native_fmus import project_fmu                             # noqa: E402
 
 WRAPPERS = {"pantograph_mb": pantograph_mb, "pantograph_lumped": pantograph_lumped}
 
@@ -17,7 +17,7 @@ WRAPPERS = {"pantograph_mb": pantograph_mb, "pantograph_lumped": pantograph_lump
 @pytest.fixture(scope="module")
 def fmu_paths(tmp_path_factory):
     out = tmp_path_factory.mktemp("pantograph_fmus")
-    return {name: build_fmu(name, out) for name in WRAPPERS}
+    return {name: project_fmu(name, out) for name in WRAPPERS}
 
 
 def _slave(kind, name, fmu_paths):

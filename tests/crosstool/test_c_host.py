@@ -32,6 +32,7 @@ import pytest
 
 from fmus.build import available_wrappers, build_fmu
 from fmus.native import ENV_FILE, FMI2_HEADERS
+from tests.native_fmus import project_fmu
 
 HERE = Path(__file__).resolve().parent
 HOST_SOURCE = HERE / "c_host" / "fmi2_host.c"
@@ -195,7 +196,7 @@ def fmu_files(tmp_path_factory, demo_fmu_dir):
 
     def get(name: str) -> Path:
         if name not in built:
-            built[name] = build_fmu(name, out)
+            built[name] = project_fmu(name, out)
         return built[name]
     return get
 
