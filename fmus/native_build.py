@@ -63,6 +63,7 @@ FMI2_CS_FUNCTIONS = (
     "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 )
 LINUX_ALLOWED_LIBS = {"libc.so.6", "libm.so.6"}
+STEP_JACOBIAN_TOOL = "org.pcosim"     # VendorAnnotations Tool of the step-Jacobian marker
 GLIBC_MAX = (2, 17)
 
 
@@ -213,7 +214,11 @@ class _Model(ctypes.Structure):
     _fields_ = [("identifier", ctypes.c_char_p), ("description", ctypes.c_char_p),
                 ("version", ctypes.c_char_p), ("default_step", ctypes.c_double),
                 ("default_stop", ctypes.c_double), ("vars", ctypes.POINTER(_Var)),
-                ("n_vars", ctypes.c_int)]
+                ("n_vars", ctypes.c_int), ("create", ctypes.c_void_p),
+                ("initialize", ctypes.c_void_p), ("step", ctypes.c_void_p),
+                ("state_size", ctypes.c_void_p), ("state_save", ctypes.c_void_p),
+                ("state_load", ctypes.c_void_p), ("destroy", ctypes.c_void_p),
+                ("directional_derivative", ctypes.c_void_p)]
 
 
 TYPES = ("Real", "Integer", "Boolean", "String")
@@ -244,6 +249,7 @@ class ModelTable:
     default_stop: float
     guid: str
     variables: tuple[Variable, ...]
+    step_jacobian: bool = False     # the model gives directional_derivative (the step Jacobian)
 
 
 def read_table(lib_path: Path) -> ModelTable:
@@ -261,7 +267,8 @@ def read_table(lib_path: Path) -> ModelTable:
                                s(v.depends), s(v.initial_depends))
                       for v in (md.vars[i] for i in range(md.n_vars)))
     return ModelTable(s(md.identifier), s(md.description), s(md.version), md.default_step,
-                      md.default_stop, lib.pcfmu_guid().decode(), variables)
+                      md.default_stop, lib.pcfmu_guid().decode(), variables,
+                      bool(md.directional_derivative))
 
 
 def _num(x: float) -> str:
@@ -297,7 +304,8 @@ def model_description(table: ModelTable, source_files: tuple[str, ...] = ()) -> 
                      canInterpolateInputs="false", maxOutputDerivativeOrder="0",
                      canRunAsynchronuously="false", canBeInstantiatedOnlyOncePerProcess="false",
                      canNotUseMemoryManagementFunctions="false", canGetAndSetFMUstate="true",
-                     canSerializeFMUstate="true", providesDirectionalDerivative="false")
+                     canSerializeFMUstate="true",
+                     providesDirectionalDerivative="true" if t.step_jacobian else "false")
     if source_files:
         files = etree.SubElement(cs, "SourceFiles")
         for f in source_files:
@@ -320,6 +328,12 @@ def model_description(table: ModelTable, source_files: tuple[str, ...] = ()) -> 
     if t.default_stop > 0:
         de["stopTime"] = _num(t.default_stop)
     etree.SubElement(root, "DefaultExperiment", **de)
+    if t.step_jacobian:
+        # the directional derivative is the step Jacobian, not FMI 2.0's derivative at the
+        # communication point (fmus/README.md "Step Jacobian"): the marker masters look for
+        va = etree.SubElement(root, "VendorAnnotations")
+        tool = etree.SubElement(va, "Tool", name=STEP_JACOBIAN_TOOL)
+        etree.SubElement(tool, "InterfaceJacobian", semantics="step")
     mv = etree.SubElement(root, "ModelVariables")
     index = {}
     for vr, v in enumerate(t.variables):

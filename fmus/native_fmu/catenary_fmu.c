@@ -248,6 +248,7 @@ typedef struct {
     pc_contact_input in[N_CONTACTS];
     pc_contact_output out[N_CONTACTS];
     double F_static[N_CONTACTS];
+    double J[PC_JAC_ROWS(N_CONTACTS) * PC_JAC_COLS(N_CONTACTS)];   /* step Jacobian */
     char err[1024];
 } model;
 
@@ -513,6 +514,50 @@ static int state_load(void *mp, pcfmu_instance *fi, const void *buf)
     return PCFMU_OK;
 }
 
+/* Row of output vr / column of input vr in the core's step Jacobian (catenary.h). */
+static int jacobian_row(unsigned int vr)
+{
+    static const int line[4] = {VR_UPLIFT_1, VR_UPLIFT_2, VR_UPLIFT_3, VR_UPLIFT_MAX};
+    for (int k = 0; k < N_CONTACTS; ++k)
+        for (int q = 0; q < 4; ++q)
+            if ((int)vr == CONTACT_OUTPUTS[k][q]) return 4 * k + q;
+    for (int q = 0; q < 4; ++q)
+        if ((int)vr == line[q]) return 4 * N_CONTACTS + q;
+    return -1;
+}
+
+static int jacobian_column(unsigned int vr)
+{
+    for (int k = 0; k < N_CONTACTS; ++k)
+        for (int q = 0; q < 5; ++q)
+            if ((int)vr == CONTACT_INPUTS[k][q]) return 5 * k + q;
+    return -1;
+}
+
+/* The step Jacobian of the last step (computed by the core on the first call after a step). */
+static int directional_derivative(void *mp, pcfmu_instance *fi, const unsigned int *unknown,
+                                  size_t n_unknown, const unsigned int *known, size_t n_known,
+                                  const double *dv_known, double *dv_unknown)
+{
+    model *m = mp;
+    const int cols = PC_JAC_COLS(N_CONTACTS);
+    if (pc_catenary_step_jacobian(m->core, m->J, m->err, sizeof m->err) != PC_OK) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, FMU_TAG ": fmi2GetDirectionalDerivative: %s", fi->name,
+                  m->err);
+        return PCFMU_ERROR;
+    }
+    for (size_t i = 0; i < n_unknown; ++i) {
+        int r = jacobian_row(unknown[i]);
+        double s = 0.0;
+        for (size_t j = 0; j < n_known; ++j) {
+            int q = jacobian_column(known[j]);
+            if (r >= 0 && q >= 0) s += m->J[r * cols + q] * dv_known[j];
+        }
+        dv_unknown[i] = s;
+    }
+    return PCFMU_OK;
+}
+
 static void destroy(void *mp, pcfmu_instance *fi)
 {
     model *m = mp;
@@ -530,4 +575,5 @@ const pcfmu_model PCFMU_MODEL = {
     "band matrix (linear formulation). Native C (no Python)",
     "0.1.0", 2.0e-4, 0.0, VARS, N_VARS,
     create, initialize, step, state_size, state_save, state_load, destroy,
+    directional_derivative,
 };

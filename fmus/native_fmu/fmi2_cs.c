@@ -697,17 +697,64 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return fmi2Error;
 }
 
+/* The step Jacobian (fmi2_cs.h, fmus/README.md "Step Jacobian"): unknowns are Real outputs,
+ * knowns Real inputs; available in step mode (after initialization) and once terminated. */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
                                         size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[])
 {
-    (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown,
-        (void)dvUnknown;
-    INSTANCE("fmi2GetDirectionalDerivative", ALL_MODES);
-    pcfmu_log(fi, PCFMU_LOG_ERROR, "fmi2GetDirectionalDerivative: not supported "
-              "(providesDirectionalDerivative = false)");
-    return fmi2Error;
+    static const char *const call = "fmi2GetDirectionalDerivative";
+    INSTANCE(call, ALL_MODES);
+    const pcfmu_model *md = fi->model;
+    if (!md->directional_derivative) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: not supported by FMU '%s' "
+                  "(providesDirectionalDerivative = false)", call, md->identifier);
+        return fmi2Error;
+    }
+    if (fi->mode != PCFMU_STEP && fi->mode != PCFMU_TERMINATED) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: the step Jacobian is available once initialization "
+                  "is done (instance '%s' is in %s%s)", call, fi->name, MODE_NAMES[fi->mode],
+                  fi->mode == PCFMU_FAILED ? "; an earlier call failed, see its message" : "");
+        return fmi2Error;
+    }
+    if ((nUnknown > 0 && (!vUnknown_ref || !dvUnknown)) || (nKnown > 0 && (!vKnown_ref ||
+                                                                           !dvKnown))) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: NULL array (nUnknown = %zu, nKnown = %zu)", call,
+                  nUnknown, nKnown);
+        return fmi2Error;
+    }
+    if (!fi->m) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: instance '%s' has no model (not initialized)", call,
+                  fi->name);
+        return fmi2Error;
+    }
+    for (size_t k = 0; k < nUnknown + nKnown; ++k) {
+        int unknown = k < nUnknown;
+        fmi2ValueReference vr = unknown ? vUnknown_ref[k] : vKnown_ref[k - nUnknown];
+        const char *arg = unknown ? "vUnknown_ref" : "vKnown_ref";
+        size_t at = unknown ? k : k - nUnknown;
+        int want = unknown ? PCFMU_OUTPUT : PCFMU_INPUT;
+        if (vr >= (fmi2ValueReference)md->n_vars) {
+            pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: %s[%zu] = %u is not a value reference of FMU "
+                      "'%s' (%d variables)", call, arg, at, vr, md->identifier, md->n_vars);
+            return fmi2Error;
+        }
+        const pcfmu_var *v = &md->vars[vr];
+        if (v->causality != want || v->type != PCFMU_REAL) {
+            pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: %s[%zu] = %u is '%s', a %s %s: the step "
+                      "Jacobian is d (continuous outputs) / d (continuous inputs)", call, arg,
+                      at, vr, v->name, TYPE_NAMES[v->type], CAUSALITY_NAMES[v->causality]);
+            return fmi2Error;
+        }
+    }
+    if (md->directional_derivative(fi->m, fi, vUnknown_ref, nUnknown, vKnown_ref, nKnown,
+                                   dvKnown, dvUnknown) != PCFMU_OK) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, "%s: no step Jacobian at t = %.9g s (see the message "
+                  "above)", call, fi->t);
+        return fmi2Error;
+    }
+    return fmi2OK;
 }
 
 /* -- FMU states ----------------------------------------------------------------------------- */

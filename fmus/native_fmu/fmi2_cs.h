@@ -25,6 +25,9 @@
  *     one reuses its memory: a master's rollback loop allocates nothing.
  *   - fmi2Discard: a model step answering PCFMU_DISCARD leaves the state unchanged and becomes
  *     fmi2Discard for the host.
+ *   - fmi2GetDirectionalDerivative, if the model gives directional_derivative: the step
+ *     Jacobian (outputs by inputs over the last step; fmus/README.md), after checking the mode
+ *     and the value references; a refused call has no effect (the instance does not fail).
  *
  * The model side never sees FMI types: it reads its parameters and inputs from fi->r / fi->iv /
  * fi->s (indexed by value reference) and writes its outputs and calculated parameters into fi->r
@@ -93,6 +96,15 @@ typedef struct {
     /* Restore a saved state; PCFMU_ERROR (after logging why) if it does not fit the model. */
     int (*state_load)(void *m, pcfmu_instance *fi, const void *buf);
     void (*destroy)(void *m, pcfmu_instance *fi);
+    /* Optional (NULL: providesDirectionalDerivative = false). The step Jacobian (fmus/README.md
+     * "Step Jacobian"): dv_unknown[i] = sum_j d y(unknown[i]) / d u(known[j]) dv_known[j], the
+     * sensitivity of the outputs at the end of the last step to the inputs of that step (state
+     * at its start fixed, active set frozen); before the first step the instantaneous
+     * derivative. The framework has checked the mode (step mode or terminated) and that every
+     * unknown is a Real output and every known a Real input. PCFMU_ERROR after logging why. */
+    int (*directional_derivative)(void *m, pcfmu_instance *fi, const unsigned int *unknown,
+                                  size_t n_unknown, const unsigned int *known, size_t n_known,
+                                  const double *dv_known, double *dv_unknown);
 } pcfmu_model;
 
 struct pcfmu_instance {

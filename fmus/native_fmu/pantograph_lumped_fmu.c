@@ -106,6 +106,7 @@ typedef struct {
     pl_model *core;
     pl_inputs in;
     pl_outputs out;
+    double J[PL_JAC_ROWS * PL_JAC_COLS];   /* step Jacobian */
     char err[512];
 } model;
 
@@ -222,6 +223,44 @@ static int state_load(void *mp, pcfmu_instance *fi, const void *buf)
     return PCFMU_OK;
 }
 
+/* Row of output vr / column of input vr in the core's step Jacobian (lumped.h); -1: an input
+ * the model does not read (zero column). */
+static int jacobian_row(unsigned int vr)
+{
+    return vr >= VR_Z_HEAD && vr <= VR_F_STATIC ? (int)(vr - VR_Z_HEAD) : -1;
+}
+
+static int jacobian_column(unsigned int vr)
+{
+    static const int cols[] = {VR_F_CONTACT, VR_Z_BASE, VR_PHI_BASE, VR_Y_BASE, VR_F_AERO_Z,
+                               VR_F_EM_Z, VR_Z_HEAD_EQ};                /* pl_inputs order */
+    for (int q = 0; q < PL_JAC_COLS; ++q)
+        if ((int)vr == cols[q]) return q;
+    return -1;
+}
+
+static int directional_derivative(void *mp, pcfmu_instance *fi, const unsigned int *unknown,
+                                  size_t n_unknown, const unsigned int *known, size_t n_known,
+                                  const double *dv_known, double *dv_unknown)
+{
+    model *m = mp;
+    if (pl_step_jacobian(m->core, m->J, m->err, sizeof m->err) != PL_OK) {
+        pcfmu_log(fi, PCFMU_LOG_ERROR, "FMU 'pantograph_lumped' (instance '%s'): "
+                  "fmi2GetDirectionalDerivative: %s", fi->name, m->err);
+        return PCFMU_ERROR;
+    }
+    for (size_t i = 0; i < n_unknown; ++i) {
+        int r = jacobian_row(unknown[i]);
+        double s = 0.0;
+        for (size_t j = 0; j < n_known; ++j) {
+            int q = jacobian_column(known[j]);
+            if (r >= 0 && q >= 0) s += m->J[r * PL_JAC_COLS + q] * dv_known[j];
+        }
+        dv_unknown[i] = s;
+    }
+    return PCFMU_OK;
+}
+
 static void destroy(void *mp, pcfmu_instance *fi)
 {
     model *m = mp;
@@ -235,4 +274,5 @@ const pcfmu_model PCFMU_MODEL = {
     "discrete-time integration; same ports as pantograph_mb. Native C (no Python)",
     "0.1.0", 1.0e-3, 0.0, VARS, N_VARS,
     create, initialize, step, state_size, state_save, state_load, destroy,
+    directional_derivative,
 };

@@ -244,6 +244,27 @@ class CatenaryModel:
         self._last = None if state["last"] is None else tuple(state["last"])
         self._t = state["t"]
 
+    # ---------------------------------------------------------------- step Jacobian
+    def interface_jacobian(self, outputs, inputs) -> np.ndarray:
+        """Step Jacobian d outputs(t+dt) / d inputs over the last step (n_out x n_in, SI units,
+        port names): the state at t fixed, the active set of the step (slack droppers, contact
+        on/off) frozen, x_pantograph and z_head interpolated over the sub-steps as the step does
+        (README.md "Step Jacobian"); before the first step the instantaneous derivative.
+        Linear formulation only (the C core's tangent-linear pass)."""
+        if not self._native:
+            raise NotImplementedError("catenary: the step Jacobian is provided by the linear "
+                                      "formulation only (numerics.formulation = 'linear')")
+        rows = {n: i for i, n in enumerate(self.dyn.JACOBIAN_OUTPUTS
+                                           + self.dyn.JACOBIAN_LINE_OUTPUTS)}
+        cols = {n: i for i, n in enumerate(self.dyn.JACOBIAN_INPUTS)}
+        ri = [_index(rows, n, "output") for n in outputs]
+        ci = [_index(cols, n, "input") for n in inputs]
+        try:
+            J = self.dyn.step_jacobian()
+        except self._NativeError as exc:
+            raise InputError(str(exc)) from None
+        return J[np.ix_(ri, ci)]
+
     # ---------------------------------------------------------------- extras
     @property
     def support_x(self) -> np.ndarray:
@@ -266,3 +287,10 @@ class CatenaryModel:
             return (self.dyn.stations, p.contact_wire_height + u[0::4],
                     p.contact_wire_height + p.encumbrance + u[2::4])
         return self.dyn.wire_profile()
+
+
+def _index(table: dict, name: str, kind: str) -> int:
+    if name not in table:
+        raise InputError(f"catenary: '{name}' is not a continuous {kind} of the step Jacobian "
+                         f"(known: {', '.join(table)})")
+    return table[name]

@@ -89,6 +89,7 @@ def library() -> C.CDLL:
             "pc_catenary_static_forces": (V, [P, dp]),
             "pc_catenary_dropper_elongations": (V, [P, dp]),
             "pc_catenary_solve_effective": (I, [P, D, dp]),
+            "pc_catenary_step_jacobian": (I, [P, dp, C.c_char_p, S]),
         }
         for name, (res, args) in sig.items():
             f = getattr(lib, name)
@@ -292,6 +293,23 @@ class NativeCatenary:
         M = np.zeros((self.n, 6))
         self._lib.pc_catenary_band_matrices(self._h, _dp(K), _dp(M))
         return K, M
+
+    # ------------------------------------------------------------ step Jacobian
+    JACOBIAN_INPUTS = ("x_pantograph", "z_head", "v_head", "y_head", "F_static")
+    JACOBIAN_OUTPUTS = ("F_contact", "z_wire", "y_contact", "z_head_eq")
+    JACOBIAN_LINE_OUTPUTS = ("uplift_support_1", "uplift_support_2", "uplift_support_3",
+                             "uplift_max_analysis")
+
+    def step_jacobian(self) -> np.ndarray:
+        """d outputs / d inputs of the last step (catenary.h pc_catenary_step_jacobian), shape
+        (4 m + 4, 5 m): rows 4k + (F_contact, z_wire, y_contact, z_head_eq) of contact k, then
+        the uplifts (JACOBIAN_LINE_OUTPUTS); columns 5k + (x_pantograph, z_head, v_head, y_head,
+        F_static). Before the first step: the instantaneous derivative (dt -> 0)."""
+        J = np.zeros((4 * self.m + 4, 5 * self.m))
+        rc = self._lib.pc_catenary_step_jacobian(self._h, _dp(J), self._err, _ERR)
+        if rc:
+            self._fail(rc)
+        return J
 
     def solve_effective(self, h: float, b: np.ndarray) -> None:
         """b <- K_eff(h)^-1 b in place (b contiguous float64 of n_dof)."""

@@ -110,6 +110,7 @@ class LumpedPantographModel:
         self.z_head_eq = 0.0
         self.z_base0 = self.z_base_default
         self.t = 0.0
+        self._jac: tuple | None = None   # ("instant" | "step" | "restored", dt, inputs)
 
     # -- discretisation ------------------------------------------------------------------------
     def _discrete(self, dt: float) -> tuple:
@@ -150,6 +151,7 @@ class LumpedPantographModel:
                              f"pantograph base z_base = {self.z_base0:.4f} m at t = {t0:.6g} s")
         self.x[:] = 0.0
         self.w = 0.0
+        self._jac = ("instant", 0.0, dict(inputs))
         return self._outputs(inputs)
 
     def step(self, t: float, dt: float, inputs: dict) -> dict:
@@ -165,6 +167,7 @@ class LumpedPantographModel:
         self.x = Phi @ self.x + Gf * f + Gw * self.w + Gs * s
         self.w = w1
         self.t = t + dt
+        self._jac = ("step", float(dt), dict(inputs))
         return self._outputs(inputs)
 
     def _outputs(self, inputs: dict) -> dict:
@@ -182,6 +185,55 @@ class LumpedPantographModel:
     def set_state(self, state: tuple) -> None:
         x, self.w, self.t, self.z_head_eq, self.z_base0 = state
         self.x = np.array(x, float)
+        if self._jac is not None:        # the last step is not part of the state
+            self._jac = ("restored", 0.0, {})
+
+    # -- step Jacobian -------------------------------------------------------------------------
+    JACOBIAN_OUTPUTS = ("z_head", "v_head", "y_head", "F_static")
+
+    def interface_jacobian(self, outputs, inputs) -> np.ndarray:
+        """Step Jacobian d outputs(t+dt) / d inputs over the last step (n_out x n_in, SI units,
+        port names), exact: x1 = Phi x0 + G_f f + G_w w0 + G_s (w1 - w0)/dt is linear in
+        f = F_static - F_contact + F_aero_z + F_em_z and in w1 = z_base - z_base(t0), so
+        dx1/dF_contact = -G_f, dx1/dF_aero_z = dx1/dF_em_z = G_f, dx1/dz_base = G_s / dt; and
+        y_head = y_base - (z_head - z_base) sin(phi_base). Before the first step: the
+        instantaneous derivative (state fixed: only y_head moves). Inputs the model does not
+        read give zero columns."""
+        if self._jac is None:
+            raise InputError("lumped pantograph: step Jacobian asked before initialization")
+        kind, dt, last = self._jac
+        if kind == "restored":
+            raise InputError("lumped pantograph: step Jacobian: no step since the state was set "
+                             "(it belongs to a step; do one first)")
+        col = {"F_contact": 0, "z_base": 1, "phi_base": 2, "y_base": 3, "F_aero_z": 4,
+               "F_em_z": 5, "z_head_eq": 6}
+        Jx = np.zeros((2, 7))                               # rows: z_head, v_head
+        if kind == "step":
+            _, Gf, _, Gs = self._discrete(dt)
+            for r, i in ((0, 0), (1, self.n)):
+                Jx[r, col["F_contact"]] = -Gf[i]
+                Jx[r, col["F_aero_z"]] = Jx[r, col["F_em_z"]] = Gf[i]
+                Jx[r, col["z_base"]] = Gs[i] / dt
+        phi = last.get("phi_base", 0.0)
+        h = self.z_head_eq + self.x[0] - last.get("z_base", self.z_base0)
+        Jy = -Jx[0] * math.sin(phi)
+        Jy[col["z_base"]] += math.sin(phi)
+        Jy[col["phi_base"]] = -h * math.cos(phi)
+        Jy[col["y_base"]] = 1.0
+        rows = {"z_head": Jx[0], "v_head": Jx[1], "y_head": Jy, "F_static": np.zeros(7)}
+        from ..common.pantograph import COMPONENTS
+        unread = {"F_em_x", "F_em_y"} | {f"F_aero_{a}_{c}" for a in "xyz" for c in COMPONENTS}
+        out = np.zeros((len(outputs), len(inputs)))
+        for a, name in enumerate(outputs):
+            if name not in rows:
+                raise InputError(f"lumped pantograph: '{name}' is not an output (outputs: "
+                                 f"{', '.join(rows)})")
+            for b, inp in enumerate(inputs):
+                if inp in col:
+                    out[a, b] = rows[name][col[inp]]
+                elif inp not in unread:
+                    raise InputError(f"lumped pantograph: '{inp}' is not a continuous input")
+        return out
 
     # -- analysis ------------------------------------------------------------------------------
     def natural_frequencies(self) -> np.ndarray:

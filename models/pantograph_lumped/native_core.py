@@ -23,6 +23,7 @@ _ERR = 512
 # pl_inputs field order; the step reads these ports (the others only enter y_head or nothing)
 INPUT_FIELDS = ("F_contact", "z_base", "phi_base", "y_base", "F_aero_z", "F_em_z", "z_head_eq")
 INPUT_DEFAULTS = {"z_base": 3.9}
+JACOBIAN_OUTPUTS = ("z_head", "v_head", "y_head", "F_static")       # rows of pl_step_jacobian
 
 
 class Params(C.Structure):
@@ -56,7 +57,8 @@ def library() -> C.CDLL:
                 ("pl_step", I, [P, D, D, C.POINTER(Inputs), C.POINTER(Outputs), C.c_char_p, S]),
                 ("pl_state_size", S, [P]), ("pl_state_save", None, [P, C.c_char_p]),
                 ("pl_state_load", None, [P, C.c_char_p]),
-                ("pl_discrete", I, [P, D, dp, dp, dp, dp]), ("pl_n", I, [P])):
+                ("pl_discrete", I, [P, D, dp, dp, dp, dp]), ("pl_n", I, [P]),
+                ("pl_step_jacobian", I, [P, dp, C.c_char_p, S])):
             fn = getattr(lib, name)
             fn.restype, fn.argtypes = res, args
         _lib = lib
@@ -147,6 +149,17 @@ class NativeLumpedPantograph:
                              f"{len(self._state)}")
         self._lib.pl_state_load(self._h, state)
 
+    def interface_jacobian(self, outputs, inputs):
+        """Step Jacobian d outputs(t+dt) / d inputs over the last step (n_out x n_in, port
+        names; lumped.h pl_step_jacobian, exact): inputs the step does not read (F_em_x, F_em_y,
+        the per-component aerodynamic forces) give zero columns."""
+        import numpy as np
+        J = np.zeros((len(JACOBIAN_OUTPUTS), len(INPUT_FIELDS)))
+        if self._lib.pl_step_jacobian(self._h, J.ctypes.data_as(C.POINTER(C.c_double)),
+                                      self._err, _ERR) != PL_OK:
+            raise InputError(self._err.value.decode())
+        return jacobian_entries(J, outputs, inputs)
+
     def discrete(self, dt: float):
         """(Phi, G_f, G_w, G_s) of a step dt as computed in C (tests)."""
         import numpy as np
@@ -156,3 +169,24 @@ class NativeLumpedPantograph:
         if self._lib.pl_discrete(self._h, float(dt), *ptr) != PL_OK:
             raise InputError(f"no discrete-time matrices for dt = {dt!r}")
         return Phi, Gf, Gw, Gs
+
+
+def jacobian_entries(J, outputs, inputs):
+    """J[outputs, inputs] of a step Jacobian with rows JACOBIAN_OUTPUTS and columns INPUT_FIELDS;
+    a known input the model does not read gives a zero column."""
+    import numpy as np
+    from ..common.pantograph import COMPONENTS
+    unread = {"F_em_x", "F_em_y"} | {f"F_aero_{a}_{c}" for a in "xyz" for c in COMPONENTS}
+    rows = {n: i for i, n in enumerate(JACOBIAN_OUTPUTS)}
+    cols = {n: i for i, n in enumerate(INPUT_FIELDS)}
+    out = np.zeros((len(outputs), len(inputs)))
+    for a, name in enumerate(outputs):
+        if name not in rows:
+            raise InputError(f"lumped pantograph: '{name}' is not an output (outputs: "
+                             f"{', '.join(JACOBIAN_OUTPUTS)})")
+        for b, inp in enumerate(inputs):
+            if inp in cols:
+                out[a, b] = J[rows[name], cols[inp]]
+            elif inp not in unread:
+                raise InputError(f"lumped pantograph: '{inp}' is not a continuous input")
+    return out

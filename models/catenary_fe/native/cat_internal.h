@@ -67,6 +67,26 @@ typedef struct {
     double delta0;
 } contact_work;
 
+/* The step Jacobian (sensitivity.c): the record of the last step, the cached Jacobian and the
+ * tangent pass's work arrays (all sized at pc_catenary_new, the record grown by a step with more
+ * sub-steps than any before). */
+enum { JAC_NONE, JAC_INSTANT, JAC_STEP, JAC_RESTORED, JAC_DISCARDED };
+typedef struct {
+    int status;            /* JAC_*: what pc_catenary_step_jacobian can answer */
+    int nsub, cap;         /* sub-steps of the last step; capacity of the record */
+    double h;              /* their length */
+    double *x, *F, *slope; /* sub-step i, contact k at [i*m + k]: position, force, wire slope */
+    unsigned char *con;    /* contact flags [i*m + k] */
+    unsigned char *slack;  /* slack flags [i*nd + j] */
+    int have_J;            /* J holds the answer for the current record */
+    double *J;             /* PC_JAC_ROWS(m) x PC_JAC_COLS(m) */
+    double *tu, *tMv;      /* tangent state per direction d (2m: x_k, z_head_k): [d*n + i] */
+    double *tF, *ts;       /* tangent forces and slack corrections: [d*m + k], [d*nd + j] */
+    double *rhs, *ddu, *Mdd;
+    double *A, *r;         /* bordered system (LU) and its right-hand sides [d*size + i] */
+    int *piv, *S, *Ac;
+} jac_work;
+
 struct pc_catenary {
     pc_catenary_params p;
     int m;                 /* contact points */
@@ -120,6 +140,8 @@ struct pc_catenary {
     double *sub_x, *sub_z, *Fn;
     unsigned char *con;
     unsigned long long digest;
+    jac_work jac;
+    int rec_i;             /* sub-step being advanced (index into the Jacobian record) */
 };
 
 /* The nonzeros of row i of M (a wire couples only to itself): offsets j - i for a w DOF
@@ -152,6 +174,17 @@ int cat_shape_find(pc_catenary *c, const double *lump, double *fgl, char *err, s
 void cat_set_R(pc_catenary *c);
 int cat_slot_for(pc_catenary *c, double h, step_slot **out, char *err, size_t es);
 void cat_slot_free(step_slot *s);
+
+void cat_contact_columns(pc_catenary *c, int k, const step_slot *sl, double xq);
+double cat_nz(const pc_catenary *c, int k, int l);
+double cat_d(const step_slot *sl, int i, int j);
+
+/* sensitivity.c */
+int cat_jac_alloc(pc_catenary *c);
+void cat_jac_free(pc_catenary *c);
+int cat_jac_reserve(pc_catenary *c, int nsub);
+void cat_jac_record(pc_catenary *c, int i, const double *xs);
+void cat_hermite_slope(const pc_catenary *c, double x, int idx[4], double dw[4]);
 
 /* util */
 void cat_msg(char *err, size_t es, const char *fmt, ...);

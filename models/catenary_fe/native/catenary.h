@@ -15,7 +15,8 @@
  * exits or aborts. pc_catenary_step allocates nothing, except in the first step of a step
  * length h not seen before: that one factorises K_eff(h) and computes the droppers' columns
  * into one of PC_MAX_STEP_LENGTHS slots (allocated on first use; a slot reused for another
- * length keeps its memory and grows only if it needs more).
+ * length keeps its memory and grows only if it needs more), and in the first step split into
+ * more sub-steps than any before (the record the step Jacobian reads grows to hold them).
  *
  * Build: C99, libc + libm. Floating-point contraction must stay off (no fused multiply-add) so
  * that a restored state repeats a step bit for bit whichever code path forms the step's
@@ -150,6 +151,25 @@ size_t pc_catenary_state_size(const pc_catenary *c);
 int pc_catenary_state_save(const pc_catenary *c, void *buf, size_t size);
 int pc_catenary_state_restore(pc_catenary *c, const void *buf, size_t size,
                               char *err, size_t err_size);
+
+/* ---- step Jacobian (sensitivity.c; README.md "Step Jacobian")
+ * J = d outputs(t+dt) / d inputs of the last pc_catenary_step, the state at t fixed, the active
+ * set of every sub-step (slack droppers, contacts) frozen, the inputs x_pantograph and z_head
+ * interpolated over the sub-steps as the step does: a tangent-linear pass of the Newmark
+ * recurrence (one band solve per sub-step and input direction with the step's factor). Row
+ * major, PC_JAC_ROWS(m) x PC_JAC_COLS(m):
+ *   row 4k + q, q = 0..3: F_contact, z_wire, y_contact, z_head_eq of contact k; rows 4m + 0..3:
+ *   uplift[0..3] (pc_catenary_uplift; uplift[3] follows the largest one);
+ *   column 5k + q, q = 0..4: x_pantograph, z_head, v_head, y_head, F_static of contact k
+ *   (v_head, F_static: columns of zeros: not used by a step).
+ * After initialize and before the first step: the instantaneous derivative of the outputs of
+ * initialize (the limit dt -> 0: dF/dz_head = k_c in contact, the wire height's slope, the
+ * stagger's slope). PC_ERROR with a message before initialize, after a state restore until the
+ * next step ("no step since the state was restored"), after a discarded step. Computed on the
+ * first call after a step and kept until the next one; allocates nothing. */
+#define PC_JAC_ROWS(m) (4 * (m) + 4)
+#define PC_JAC_COLS(m) (5 * (m))
+int pc_catenary_step_jacobian(pc_catenary *c, double *J, char *err, size_t err_size);
 
 /* ---- read-only queries */
 int pc_catenary_n_contacts(const pc_catenary *c);

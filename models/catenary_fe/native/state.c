@@ -160,6 +160,8 @@ pc_catenary *pc_catenary_new(const pc_catenary_params *p, int n_contacts, char *
         ALLOC(w->z, n);
         ALLOC(w->g, nd);
     }
+    if (cat_jac_alloc(c))
+        goto oom;
     /* rest state before initialize: the static equilibrium without pantograph */
     memcpy(c->u, c->u0, sizeof(double) * (size_t)n);
     cat_set_R(c);
@@ -187,6 +189,7 @@ void pc_catenary_free(pc_catenary *c)
             free(c->cw[k].z);
             free(c->cw[k].g);
         }
+    cat_jac_free(c);
     band_factor_free(&c->fK);
     band_factor_free(&c->fS);
     band_factor_free(&c->fM);
@@ -361,6 +364,8 @@ int pc_catenary_state_restore(pc_catenary *c, const void *buf, size_t size, char
     c->initialized = *b != 0;
     c->v_valid = 0;
     c->pre_valid = 0;
+    c->jac.status = c->initialized ? JAC_RESTORED : JAC_NONE;  /* the record is not state */
+    c->jac.have_J = 0;
     return PC_OK;
 }
 

@@ -278,6 +278,22 @@ static double nz_kl(const pc_catenary *c, int k, int l)
     return s;
 }
 
+/* The same, for the step Jacobian's tangent pass (sensitivity.c). */
+void cat_contact_columns(pc_catenary *c, int k, const step_slot *sl, double xq)
+{
+    contact_columns(c, k, sl, xq);
+}
+
+double cat_nz(const pc_catenary *c, int k, int l)
+{
+    return nz_kl(c, k, l);
+}
+
+double cat_d(const step_slot *sl, int i, int j)
+{
+    return d_at(sl, i, j);
+}
+
 /* Dense solve of A x = r (size m, row major) by Gaussian elimination with partial pivoting;
  * A and r are overwritten; -1 if singular. */
 static int dense_solve(int m, double *A, double *r, double *x)
@@ -625,6 +641,7 @@ static int advance(pc_catenary *c, double h, const double *xs, const double *zs,
     c->pre_slot = sl;
     c->pre_h = sl->h;
     c->v_valid = 0;
+    cat_jac_record(c, c->rec_i, xs);                  /* this sub-step's active set, forces */
     return PC_OK;
 }
 
@@ -758,7 +775,14 @@ int pc_catenary_step(pc_catenary *c, double t, double dt, const pc_contact_input
         if (nsub < 1)
             nsub = 1;
     }
+    if (nsub > c->jac.cap && cat_jac_reserve(c, nsub)) {
+        cat_msg(err, es, "catenary: out of memory recording %d sub-steps at t = %.6g s", nsub, t);
+        return PC_ERROR;
+    }
+    c->jac.have_J = 0;
+    c->jac.status = JAC_DISCARDED;                     /* until the step succeeds */
     if (nsub == 1) {
+        c->rec_i = 0;
         for (k = 0; k < c->m; ++k) {
             c->sub_x[k] = in[k].x_pantograph;
             c->sub_z[k] = in[k].z_head;
@@ -774,6 +798,7 @@ int pc_catenary_step(pc_catenary *c, double t, double dt, const pc_contact_input
                 c->sub_x[k] = x0 + f * (in[k].x_pantograph - x0);
                 c->sub_z[k] = z0 + f * (in[k].z_head - z0);
             }
+            c->rec_i = i - 1;
             rc = advance(c, h, c->sub_x, c->sub_z, t + i * h, err, es);
         }
         if (rc)
@@ -790,6 +815,9 @@ int pc_catenary_step(pc_catenary *c, double t, double dt, const pc_contact_input
         out[k].z_head_eq = c->zh_eq[k];
     }
     c->t = tend;
+    c->jac.status = JAC_STEP;
+    c->jac.nsub = nsub;
+    c->jac.h = dt / nsub;
     return PC_OK;
 }
 
@@ -908,6 +936,8 @@ int pc_catenary_initialize(pc_catenary *c, double t0, const pc_contact_input *in
     }
     c->t = t0;
     c->initialized = 1;
+    c->jac.status = JAC_INSTANT;
+    c->jac.have_J = 0;
     c->v_valid = 0;
     c->pre_valid = 0;
     return PC_OK;

@@ -28,7 +28,13 @@ struct pl_model {
     /* state */
     double x[2 * PL_MAX_MASSES];
     double w, t, z_head_eq, z_base0;
+    /* the last step, for pl_step_jacobian (not state) */
+    int jac;                          /* JAC_NONE, JAC_INSTANT, JAC_STEP, JAC_RESTORED */
+    double jac_dt;
+    pl_inputs jac_in;
 };
+
+enum { JAC_NONE, JAC_INSTANT, JAC_STEP, JAC_RESTORED };
 
 static int failf(char *err, size_t n, const char *fmt, ...)
 {
@@ -318,6 +324,8 @@ int pl_initialize(pl_model *m, double t0, const pl_inputs *in, pl_outputs *out, 
     m->z_head_eq = z_eq;
     memset(m->x, 0, sizeof m->x);
     m->w = 0.0;
+    m->jac = JAC_INSTANT;
+    m->jac_in = *in;
     outputs(m, in, out);
     return PL_OK;
 }
@@ -345,7 +353,44 @@ int pl_step(pl_model *m, double t, double dt, const pl_inputs *in, pl_outputs *o
     memcpy(m->x, x1, (size_t)n2 * sizeof(double));
     m->w = w1;
     m->t = t + dt;
+    m->jac = JAC_STEP;
+    m->jac_dt = dt;
+    m->jac_in = *in;
     outputs(m, in, out);
+    return PL_OK;
+}
+
+int pl_step_jacobian(pl_model *m, double *J, char *err, size_t err_size)
+{
+    enum { ZH, VH, YH };                                 /* rows */
+    enum { FC, ZB, PHI, YB, FA, FE };                    /* columns */
+    const pl_inputs *in = &m->jac_in;
+    double s = sin(in->phi_base), h = m->z_head_eq + m->x[0] - in->z_base;
+    int j;
+    if (m->jac == JAC_NONE)
+        return failf(err, err_size, "step Jacobian asked before initialization");
+    if (m->jac == JAC_RESTORED)
+        return failf(err, err_size, "step Jacobian: no step since the state was set (it belongs "
+                     "to a step; do one first)");
+    memset(J, 0, sizeof(double) * PL_JAC_ROWS * PL_JAC_COLS);
+    if (m->jac == JAC_STEP) {
+        const pl_disc *d = discrete(m, m->jac_dt);
+        if (!d)
+            return failf(err, err_size, "matrix exponential failed for dt = %g s", m->jac_dt);
+        for (int r = ZH; r <= VH; ++r) {                 /* x1 = Phi x0 + G_f f + G_s s */
+            int i = r == ZH ? 0 : m->n;                  /* head displacement, velocity */
+            J[r * PL_JAC_COLS + FC] = -d->Gf[i];          /* f = F_static - F_contact + ... */
+            J[r * PL_JAC_COLS + FA] = d->Gf[i];
+            J[r * PL_JAC_COLS + FE] = d->Gf[i];
+            J[r * PL_JAC_COLS + ZB] = d->Gs[i] / m->jac_dt;  /* s = (w1 - w0) / dt */
+        }
+    }
+    /* y_head = y_base - (z_head - z_base) sin(phi_base) */
+    for (j = 0; j < PL_JAC_COLS; ++j)
+        J[YH * PL_JAC_COLS + j] = -J[ZH * PL_JAC_COLS + j] * s;
+    J[YH * PL_JAC_COLS + ZB] += s;
+    J[YH * PL_JAC_COLS + PHI] = -h * cos(in->phi_base);
+    J[YH * PL_JAC_COLS + YB] = 1.0;
     return PL_OK;
 }
 
@@ -371,4 +416,5 @@ void pl_state_load(pl_model *m, const void *buf)
     m->t = b[n2 + 1];
     m->z_head_eq = b[n2 + 2];
     m->z_base0 = b[n2 + 3];
+    m->jac = m->jac == JAC_NONE ? JAC_NONE : JAC_RESTORED;   /* the last step is not state */
 }

@@ -74,6 +74,18 @@ size_t pl_state_size(const pl_model *m);
 void pl_state_save(const pl_model *m, void *buf);
 void pl_state_load(pl_model *m, const void *buf);
 
+/* Step Jacobian: J = d outputs(t+dt) / d inputs of the last pl_step, the state at t fixed (row
+ * major PL_JAC_ROWS x PL_JAC_COLS; rows z_head, v_head, y_head, F_static; columns the pl_inputs
+ * fields F_contact, z_base, phi_base, y_base, F_aero_z, F_em_z, z_head_eq). Exact: from the
+ * step's G_f and G_s (the state is linear in f and w1):
+ *     dx1/dF_contact = -G_f, dx1/dF_aero_z = dx1/dF_em_z = G_f, dx1/dz_base = G_s / dt,
+ * and y_head = y_base - (z_head - z_base) sin(phi_base) differentiated. After initialize and
+ * before the first step: the instantaneous derivative (state fixed: only y_head moves). PL_ERROR
+ * with a message before initialize and after pl_state_load until the next step. */
+#define PL_JAC_ROWS 4
+#define PL_JAC_COLS 7
+int pl_step_jacobian(pl_model *m, double *J, char *err, size_t err_size);
+
 /* Discrete-time matrices for a step dt (tests): Phi (2n x 2n, row major), G_f, G_w, G_s (2n). */
 int pl_discrete(pl_model *m, double dt, double *Phi, double *Gf, double *Gw, double *Gs);
 int pl_n(const pl_model *m);
