@@ -298,3 +298,38 @@ def test_lumped_pantograph_fmu_derivative_equals_numpy_model():
     Jref = ref.interface_jacobian(list(PANTO_OUT), list(PANTO_IN))
     assert np.allclose(J, Jref, rtol=1e-9, atol=1e-15)
     fmu.free()
+
+
+@pytest.mark.parametrize("time_step", [0.0, 2.5e-4])
+def test_catenary_step_jacobian_with_slack_droppers_equals_central_differences(time_step):
+    """The head pushed 8 cm above its static height: droppers near the contact go slack (their
+    corrections enter the tangent pass: the bordered system's dropper rows); in process, the
+    C core of the FMU. The perturbed steps keep the slack set (checked)."""
+    from models.catenary_fe.model import OUTPUTS, INPUTS, CatenaryModel
+    core = CatenaryModel.from_file(None, {"numerics.time_step_s": time_step} if time_step
+                                   else None)
+    x0, v, dt = 250.0, 80.0, 1e-3
+    zeq = core.initialize(0.0, {"x_pantograph": x0, "F_static": 120.0})["z_head_eq"]
+
+    def inputs(t):
+        return {"x_pantograph": x0 + v * t, "z_head": zeq + min(0.08, 2.0 * t), "v_head": 0.0,
+                "y_head": 0.0, "F_static": 120.0}
+    t = 0.0
+    for _ in range(60):
+        core.step(t, dt, inputs(t + dt))
+        t += dt
+    state, inp = core.get_state(), inputs(t + dt)
+    o = core.step(t, dt, inp)
+    slack = core.dyn.slack.copy()
+    assert slack.sum() >= 2 and o["F_contact"] > 10.0
+    J = core.interface_jacobian(list(OUTPUTS), list(INPUTS))
+    cols = []
+    for name in INPUTS:
+        got = []
+        for sign in (1.0, -1.0):
+            core.set_state(state)
+            out = core.step(t, dt, {**inp, name: inp[name] + sign * DELTA[name]})
+            assert (core.dyn.slack == slack).all()
+            got.append(np.array([out[n] for n in OUTPUTS]))
+        cols.append((got[0] - got[1]) / (2.0 * DELTA[name]))
+    assert_agrees(J, np.array(cols).T, 1e-6)
