@@ -150,6 +150,30 @@ class CoreRuntime:
     def terminate(self) -> None:
         self.mode = "terminated"
 
+    # -- step Jacobian -------------------------------------------------------------------------
+    @property
+    def provides_interface_jacobian(self) -> bool:
+        """The core gives the step Jacobian (``interface_jacobian``, fmus/README.md "Step
+        Jacobian"); a core may opt out with ``provides_interface_jacobian = False`` (the
+        catenary's co-rotational formulation). Builds the core if not yet built."""
+        if self.core is None:
+            self.build()
+        return (callable(getattr(self.core, "interface_jacobian", None))
+                and bool(getattr(self.core, "provides_interface_jacobian", True)))
+
+    def interface_jacobian(self, outputs, inputs):
+        """d outputs(t+dt) / d inputs over the last step (n_out x n_in ndarray, SI units) from
+        the core; a CoreFailure naming the reason if not available."""
+        if self.mode not in ("step", "terminated"):
+            raise CoreFailure("interface_jacobian", None, RuntimeError(
+                f"{self.spec.name}: the step Jacobian is available once initialization is done "
+                f"(mode {self.mode})"))
+        fn = getattr(self.core, "interface_jacobian", None)
+        if fn is None:
+            raise CoreFailure("interface_jacobian", None, RuntimeError(
+                f"{self.spec.name}: the core provides no step Jacobian"))
+        return self._call("interface_jacobian", None, fn, list(outputs), list(inputs))
+
     # -- state ---------------------------------------------------------------------------------
     def get_state(self) -> dict:
         core_state = self.core.get_state() if self.core is not None else None

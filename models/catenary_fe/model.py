@@ -86,6 +86,7 @@ class CatenaryModel:
             self._sup_u0 = u_static.tolist()         # uplift = u - u_static at these DOFs
             self._sup_x = self.system.mesh.x[self._sup_nodes]
         self._hmax = params.numerics.time_step
+        self.provides_interface_jacobian = self._native     # the C core's tangent pass
         self._z_head_eq = math.nan
         self._last = None            # inputs of the previous step (x, z_head) for sub-stepping
         self._t = None

@@ -148,6 +148,28 @@ class MultiContactCatenary:
         self._z_head_eq = [float(z) for z in state["z_head_eq"]]
         self._initialized = bool(state["initialized"])
 
+    def interface_jacobian(self, outputs, inputs):
+        """Step Jacobian d outputs(t+dt) / d inputs over the last step (n_out x n_in, port
+        names), as ``model.CatenaryModel.interface_jacobian`` (the core's rows and columns per
+        contact point)."""
+        import numpy as np
+        d = self.dyn
+        rows = {port_name(p, k + 1): 4 * k + q for k in range(self.n)
+                for q, p in enumerate(d.JACOBIAN_OUTPUTS)}
+        rows.update({p: 4 * self.n + q for q, p in enumerate(d.JACOBIAN_LINE_OUTPUTS)})
+        cols = {port_name(p, k + 1): 5 * k + q for k in range(self.n)
+                for q, p in enumerate(d.JACOBIAN_INPUTS)}
+        for names, table, kind in ((outputs, rows, "output"), (inputs, cols, "input")):
+            for name in names:
+                if name not in table:
+                    raise InputError(f"catenary: '{name}' is not a continuous {kind} of the "
+                                     f"step Jacobian (known: {', '.join(table)})")
+        try:
+            J = d.step_jacobian()
+        except self._NativeError as exc:
+            raise InputError(str(exc)) from None
+        return J[np.ix_([rows[n] for n in outputs], [cols[n] for n in inputs])]
+
     def calculated_parameters(self) -> dict[str, float]:
         """The analysis section and the spans (as ``model.CatenaryModel``)."""
         x = self._sup_x
