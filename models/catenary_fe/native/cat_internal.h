@@ -80,7 +80,7 @@ typedef struct {
     unsigned char *slack;  /* slack flags [i*nd + j] */
     int have_J;            /* J holds the answer for the current record */
     double *J;             /* PC_JAC_ROWS(m) x PC_JAC_COLS(m) */
-    double *tu, *tMv;      /* tangent state per direction d (2m: x_k, z_head_k): [d*n + i] */
+    double *tu, *tMv, *tR; /* tangent state per direction d (2m: x_k, z_head_k): [d*n + i] */
     double *tF, *ts;       /* tangent forces and slack corrections: [d*m + k], [d*nd + j] */
     double *rhs, *ddu, *Mdd;
     double *A, *r;         /* bordered system (LU) and its right-hand sides [d*size + i] */
@@ -177,6 +177,8 @@ void cat_slot_free(step_slot *s);
 
 void cat_contact_columns(pc_catenary *c, int k, const step_slot *sl, double xq);
 double cat_nz(const pc_catenary *c, int k, int l);
+void cat_contact_combination(pc_catenary *c, int k, const step_slot *sl, const double dw[4],
+                             double *out, int *lo, int *hi);
 double cat_d(const step_slot *sl, int i, int j);
 
 /* sensitivity.c */

@@ -26,6 +26,8 @@
 #pragma STDC FP_CONTRACT OFF
 #endif
 
+#define TANGENT_CUT 1e-30   /* relative size below which a tangent increment is dropped */
+
 #define JALLOC(ptr, count) do { (ptr) = calloc((size_t)(count) > 0 ? (size_t)(count) : 1, \
     sizeof(*(ptr))); if (!(ptr)) return -1; } while (0)
 
@@ -36,6 +38,7 @@ int cat_jac_alloc(pc_catenary *c)
     JALLOC(j->J, (size_t)PC_JAC_ROWS(m) * PC_JAC_COLS(m));
     JALLOC(j->tu, (size_t)2 * m * n);
     JALLOC(j->tMv, (size_t)2 * m * n);
+    JALLOC(j->tR, (size_t)2 * m * n);
     JALLOC(j->tF, (size_t)2 * m * m);
     JALLOC(j->ts, (size_t)2 * m * nd);
     JALLOC(j->rhs, n);
@@ -53,7 +56,8 @@ int cat_jac_alloc(pc_catenary *c)
 void cat_jac_free(pc_catenary *c)
 {
     jac_work *j = &c->jac;
-    void *ptrs[] = {j->x, j->F, j->slope, j->con, j->slack, j->J, j->tu, j->tMv, j->tF, j->ts,
+    void *ptrs[] = {j->x, j->F, j->slope, j->con, j->slack, j->J, j->tu, j->tMv, j->tR, j->tF,
+                    j->ts,
                     j->rhs, j->ddu, j->Mdd, j->A, j->r, j->piv, j->S, j->Ac};
     size_t i;
     for (i = 0; i < sizeof ptrs / sizeof ptrs[0]; ++i)
@@ -160,6 +164,22 @@ void cat_jac_record(pc_catenary *c, int i, const double *xs)
         memcpy(j->slack + (size_t)i * c->nd, c->slack, (size_t)c->nd);
 }
 
+/* y = M x from M's six nonzeros per row (M_OFFSETS). */
+static void mass_times(const pc_catenary *c, const double *x, double *y)
+{
+    int i, k;
+    for (i = 0; i < c->n; ++i) {
+        const double *row = c->M6 + (size_t)i * 6;
+        double s = 0.0;
+        for (k = 0; k < 6; ++k) {
+            int jj = i + M_OFFSETS[i % 2][k];
+            if (jj >= 0 && jj < c->n)
+                s += row[k] * x[jj];
+        }
+        y[i] = s;
+    }
+}
+
 /* LU factorisation with partial pivoting of A (size q, row major) in place; -1 if singular. */
 static int lu_factor(int q, double *A, int *piv)
 {
@@ -221,6 +241,7 @@ static int tangent_pass(pc_catenary *c, char *err, size_t es)
         return rc;
     memset(j->tu, 0, sizeof(double) * (size_t)ndir * n);
     memset(j->tMv, 0, sizeof(double) * (size_t)ndir * n);
+    memset(j->tR, 0, sizeof(double) * (size_t)ndir * n);
     memset(j->tF, 0, sizeof(double) * (size_t)ndir * m);
     if (nd > 0)
         memset(j->ts, 0, sizeof(double) * (size_t)ndir * nd);
@@ -268,17 +289,35 @@ static int tangent_pass(pc_catenary *c, char *err, size_t es)
             return PC_ERROR;
         }
         for (d = 0; d < ndir; ++d) {
-            const int kd = d / 2, isx = d % 2 == 0;
+            const int kd = d / 2, isx = d % 2 == 0, last = i == nsub - 1;
             double *tu = j->tu + (size_t)d * n, *tMv = j->tMv + (size_t)d * n;
+            double *tR = j->tR + (size_t)d * n;
             double *tF = j->tF + (size_t)d * m, *ts = j->ts + (size_t)d * nd;
             double *rhs = j->rhs, *ddu = j->ddu, *r = j->r + (size_t)d * size;
-            int e, idx[4];
+            int e, idx[4], lo, hi;
             double w[4], dw[4];
-            /* right-hand side of (2'): -2 K du_n + (4/h) M dv_n + the sparse forces */
-            band_matvec_sym(n, c->K, tu, rhs);
-            for (q = 0; q < n; ++q)
-                rhs[q] = -2.0 * rhs[q] + sl->c4h * tMv[q];
-            if (i > 0) {
+            if (i == 0) {
+                /* the tangent state is zero at t: ddu_r = K_eff^-1 N' F dx (x_k of an active
+                 * contact) from the contact's cached columns, else 0; no band solve */
+                memset(ddu, 0, sizeof(double) * (size_t)n);
+                if (isx && coni[kd]) {
+                    cat_hermite_slope(c, xi[kd], idx, dw);
+                    for (a = 0; a < 4; ++a)
+                        dw[a] *= Fi[kd] * f;
+                    cat_contact_combination(c, kd, sl, dw, ddu, &lo, &hi);
+                    if (!last) {                          /* b = K_eff ddu below */
+                        memset(rhs, 0, sizeof(double) * (size_t)n);
+                        for (a = 0; a < 4; ++a)
+                            rhs[idx[a]] += dw[a];
+                    }
+                } else if (!last) {
+                    memset(rhs, 0, sizeof(double) * (size_t)n);
+                }
+            } else {
+                /* right-hand side of (2'): dR + (4/h) M dv + the sparse forces of sub-step
+                 * i - 1 (dR = -2 K du, kept like R) and the load moved with the contact */
+                for (q = 0; q < n; ++q)
+                    rhs[q] = tR[q] + sl->c4h * tMv[q];
                 for (k = 0; k < m; ++k) {
                     double dxp = (isx && k == kd) ? fp : 0.0;
                     if (tF[k] != 0.0) {
@@ -297,14 +336,14 @@ static int tangent_pass(pc_catenary *c, char *err, size_t es)
                         rhs[c->dm[l]] += ts[l];
                         rhs[c->dc[l]] -= ts[l];
                     }
+                if (isx && coni[kd]) {
+                    cat_hermite_slope(c, xi[kd], idx, dw);
+                    for (a = 0; a < 4; ++a)
+                        rhs[idx[a]] += Fi[kd] * f * dw[a];
+                }
+                memcpy(ddu, rhs, sizeof(double) * (size_t)n);
+                band_solve(&sl->f, ddu);                 /* ddu_r */
             }
-            if (isx && coni[kd]) {                       /* load moved with the contact */
-                cat_hermite_slope(c, xi[kd], idx, dw);
-                for (a = 0; a < 4; ++a)
-                    rhs[idx[a]] += Fi[kd] * f * dw[a];
-            }
-            memcpy(ddu, rhs, sizeof(double) * (size_t)n);
-            band_solve(&sl->f, ddu);                     /* ddu_r */
             /* right-hand side of (3') */
             for (a = 0; a < ns; ++a) {
                 int jj = j->S[a];
@@ -322,7 +361,7 @@ static int tangent_pass(pc_catenary *c, char *err, size_t es)
             }
             if (size)
                 lu_solve(size, A, j->piv, r);
-            /* ddu = ddu_r + Z_A dF_A + K_eff^-1 B_S ds_S; the new tangent forces */
+            /* ddu = ddu_r + Z_A dF_A + K_eff^-1 B_S ds_S, b = K_eff ddu (in rhs) */
             for (k = 0; k < m; ++k)
                 tF[k] = 0.0;
             for (l = 0; l < na; ++l) {
@@ -330,6 +369,9 @@ static int tangent_pass(pc_catenary *c, char *err, size_t es)
                 double dF = r[ns + l];
                 for (q = cwk->zlo; q < cwk->zhi; ++q)
                     ddu[q] += dF * cwk->z[q];
+                if (!last)
+                    for (a = 0; a < 4; ++a)
+                        rhs[cwk->idx[a]] += dF * cwk->w[a];
                 tF[j->Ac[l]] = dF;
             }
             for (l = 0; l < nd; ++l)
@@ -340,11 +382,35 @@ static int tangent_pass(pc_catenary *c, char *err, size_t es)
                 const double *v = sl->pool + sg->off;
                 for (q = 0; q < sg->len; ++q)
                     ddu[sg->lo + q] += r[a] * v[q];
+                if (!last) {
+                    rhs[c->dm[jj]] += r[a];
+                    rhs[c->dc[jj]] -= r[a];
+                }
                 ts[jj] = r[a];
             }
-            /* du_n+1 = du_n + ddu, M dv_n+1 = (2/h) M ddu - M dv_n */
-            band_matvec_sym(n, c->M, ddu, j->Mdd);
+            /* entries below TANGENT_CUT of the peak are dropped: the perturbation decays
+             * exponentially along the wires, and its far tail would reach subnormal numbers
+             * (slow arithmetic) in a few sub-steps */
+            {
+                double peak = 0.0, cut;
+                for (q = 0; q < n; ++q)
+                    if (fabs(ddu[q]) > peak)
+                        peak = fabs(ddu[q]);
+                cut = TANGENT_CUT * peak;
+                for (q = 0; q < n; ++q)
+                    if (fabs(ddu[q]) < cut)
+                        ddu[q] = 0.0;
+            }
+            if (last) {                                  /* the outputs need du only */
+                for (q = 0; q < n; ++q)
+                    tu[q] += ddu[q];
+                continue;
+            }
+            /* du_n+1 = du_n + ddu, M dv_n+1 = (2/h) M ddu - M dv_n, dR += -2 K ddu
+             * = aR K_eff ddu + aM M ddu (as the step updates R) */
+            mass_times(c, ddu, j->Mdd);
             for (q = 0; q < n; ++q) {
+                tR[q] += sl->aR * rhs[q] + sl->aM * j->Mdd[q];
                 tMv[q] = sl->c2h * j->Mdd[q] - tMv[q];
                 tu[q] += ddu[q];
             }

@@ -284,6 +284,24 @@ void cat_contact_columns(pc_catenary *c, int k, const step_slot *sl, double xq)
     contact_columns(c, k, sl, xq);
 }
 
+/* out += sum_a dw[a] K_eff^-1 e_idx[a] over the DOFs of contact k's element (dw: weights on the
+ * DOFs cat_hermite gives at xq, e.g. the shape functions' slopes) from the contact's cached
+ * columns (contact_columns at xq ran before); [lo, hi) the range written. */
+void cat_contact_combination(pc_catenary *c, int k, const step_slot *sl, const double dw[4],
+                             double *out, int *lo, int *hi)
+{
+    contact_work *w = &c->cw[k];
+    const node_cols *a = node_columns(c, w, sl, w->e, -1), *b;
+    int i;
+    b = node_columns(c, w, sl, w->e + 1, a == &w->nc[0] ? 0 : 1);
+    for (i = a->lo; i < a->hi; ++i)
+        out[i] += dw[0] * a->col[0][i] + dw[1] * a->col[1][i];
+    for (i = b->lo; i < b->hi; ++i)
+        out[i] += dw[2] * b->col[0][i] + dw[3] * b->col[1][i];
+    *lo = a->lo < b->lo ? a->lo : b->lo;
+    *hi = a->hi > b->hi ? a->hi : b->hi;
+}
+
 double cat_nz(const pc_catenary *c, int k, int l)
 {
     return nz_kl(c, k, l);
