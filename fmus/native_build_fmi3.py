@@ -78,7 +78,8 @@ def model_description_fmi3(table: nb.ModelTable) -> bytes:
                      canGetAndSetFMUState="true", canSerializeFMUState="true",
                      hasEventMode="false", canReturnEarlyAfterIntermediateUpdate="false",
                      providesIntermediateUpdate="false", needsExecutionTool="false",
-                     canBeInstantiatedOnlyOncePerProcess="false")
+                     canBeInstantiatedOnlyOncePerProcess="false",
+                     providesDirectionalDerivative="true" if table.step_jacobian else "false")
     for tag in ("UnitDefinitions", "LogCategories", "DefaultExperiment"):
         el = md2.find(tag)
         if el is not None:
@@ -120,6 +121,10 @@ def model_description_fmi3(table: nb.ModelTable) -> bytes:
             if v.initial_depends is not None:
                 attrs["dependencies"] = deps(v.initial_depends)
             etree.SubElement(ms, "InitialUnknown", **attrs)
+    if table.step_jacobian:          # the marker of the step semantics (fmus/README.md)
+        ann = etree.SubElement(etree.SubElement(root, "Annotations"), "Annotation",
+                               type=nb.STEP_JACOBIAN_TOOL)
+        etree.SubElement(ann, "InterfaceJacobian", semantics="step")
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 

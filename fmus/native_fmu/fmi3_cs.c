@@ -14,8 +14,10 @@
  *   - fmi3DoStep: fmi2DoStep; eventHandlingNeeded, terminateSimulation and earlyReturn are
  *     always false, lastSuccessfulTime is the end of the step (its start if not taken);
  *   - FMU states, serialised states: those of fmi2_cs.c;
+ *   - fmi3GetDirectionalDerivative: fmi2GetDirectionalDerivative (the step Jacobian) if the
+ *     model gives it;
  *   - every other function (Model Exchange, Scheduled Execution, event mode, clocks, the other
- *     numeric types, Binary, derivatives, configuration mode) answers fmi3Error with a message
+ *     numeric types, Binary, adjoint derivatives, configuration mode) answers fmi3Error with a message
  *     naming it.
  *
  * Messages: fmi2_cs.c formats them with every '%' escaped for an FMI 2.0 host's printf-style
@@ -468,12 +470,30 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     return unsupported(instance, "fmi3GetVariableDependencies");
 }
 
+/* The step Jacobian of fmi2GetDirectionalDerivative (fmus/README.md "Step Jacobian"): scalar
+ * variables, so nSeed = nKnowns and nSensitivity = nUnknowns. */
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
                                         size_t nUnknowns, const fmi3ValueReference knowns[],
                                         size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
                                         fmi3Float64 sensitivity[], size_t nSensitivity)
 {
-    return unsupported(instance, "fmi3GetDirectionalDerivative");
+    if (!instance) return fmi3Error;
+    if (!PCFMU_MODEL.directional_derivative)
+        return unsupported(instance, "fmi3GetDirectionalDerivative");
+    if (nSeed != nKnowns || nSensitivity != nUnknowns) {
+        log3(W, fmi3Error, "logStatusError", "fmi3GetDirectionalDerivative: nSeed = %zu for %zu "
+             "knowns, nSensitivity = %zu for %zu unknowns (scalar variables: they must be "
+             "equal)", nSeed, nKnowns, nSensitivity, nUnknowns);
+        return fmi3Error;
+    }
+    for (size_t k = 0; k < nUnknowns + nKnowns; ++k)
+        if ((k < nUnknowns ? unknowns[k] : knowns[k - nUnknowns]) == TIME_VR) {
+            log3(W, fmi3Error, "logStatusError", "fmi3GetDirectionalDerivative: 'time' (value "
+                 "reference %u) is not an input or output of the step Jacobian", TIME_VR);
+            return fmi3Error;
+        }
+    return (fmi3Status)fmi2GetDirectionalDerivative(W->c, unknowns, nUnknowns, knowns, nKnowns,
+                                                    seed, sensitivity);
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],

@@ -124,3 +124,53 @@ def test_after_a_state_is_set_the_lumped_derivative_waits_for_a_step():
     s.doStep(0.0, 1e-3)
     assert s.getDirectionalDerivative([vr["v_head"]], [vr["F_contact"]], [1.0]) == before
     fmu.free()
+
+
+def test_fmi3_catenary_gives_the_fmi2_step_jacobian(tmp_path):
+    """catenary_fmi3: providesDirectionalDerivative and the marker as an FMI 3.0 Annotation;
+    fmi3GetDirectionalDerivative is the FMI 2.0 FMU's step Jacobian, bit for bit."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+    from fmus.native_build_fmi3 import build_fmi3_fmu
+    path3 = build_fmi3_fmu("catenary", tmp_path)
+    root = etree.fromstring(zipfile.ZipFile(path3).read("modelDescription.xml"))
+    assert root.find("CoSimulation").get("providesDirectionalDerivative") == "true"
+    ann = root.findall("Annotations/Annotation")
+    assert [a.get("type") for a in ann] == ["org.pcosim"]
+    assert ann[0].find("InterfaceJacobian").get("semantics") == "step"
+    md = read_model_description(str(path3), validate=True)
+    vr3 = {v.name: v.valueReference for v in md.modelVariables}
+    s3 = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path3)),
+                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="j3")
+    s3.instantiate()
+    s3.enterInitializationMode(startTime=0.0)
+    s3.setFloat64([vr3["x_pantograph"], vr3["F_static"]], [150.0, 120.0])
+    zeq, = s3.getFloat64([vr3["z_head_eq"]])
+    s3.setFloat64([vr3["z_head"]], [zeq + 0.002])
+    s3.exitInitializationMode()
+    fmu2 = Fmu(_path("catenary"))
+    s2 = fmu2.slave
+    s2.setupExperiment(startTime=0.0)
+    s2.enterInitializationMode()
+    fmu2.set(x_pantograph=150.0, F_static=120.0)
+    fmu2.set(z_head=fmu2.get("z_head_eq")[0] + 0.002)
+    s2.exitInitializationMode()
+    outs = ["F_contact", "z_wire", "uplift_support_1"]
+    ins = ["x_pantograph", "z_head"]
+    for i in range(5):
+        t = i * 2e-4
+        s3.setFloat64([vr3["x_pantograph"]], [150.0 + 70.0 * (t + 2e-4)])
+        fmu2.set(x_pantograph=150.0 + 70.0 * (t + 2e-4))
+        s3.doStep(t, 2e-4)
+        s2.doStep(t, 2e-4)
+    for seed in ([1.0, 0.0], [0.0, 1.0], [0.3, -2.0]):
+        j3 = s3.getDirectionalDerivative([vr3[n] for n in outs], [vr3[n] for n in ins], seed)
+        j2 = s2.getDirectionalDerivative([fmu2.vr[n] for n in outs], [fmu2.vr[n] for n in ins],
+                                         seed)
+        assert list(j3) == list(j2) and j3[0] != 0.0
+    from fmpy.fmi1 import FMICallException as E3
+    with pytest.raises(E3):                      # 'time' is neither input nor output
+        s3.getDirectionalDerivative([vr3["F_contact"]], [vr3["time"]], [1.0])
+    s3.terminate()
+    s3.freeInstance()
+    fmu2.free()
