@@ -87,6 +87,8 @@ class CatenaryModel:
             self._sup_x = self.system.mesh.x[self._sup_nodes]
         self._hmax = params.numerics.time_step
         self.provides_interface_jacobian = self._native     # the C core's tangent pass
+        if self._native:                 # only then has the core the method (a master checks
+            self.interface_jacobian = self._step_jacobian   # callable(core.interface_jacobian))
         self._z_head_eq = math.nan
         self._last = None            # inputs of the previous step (x, z_head) for sub-stepping
         self._t = None
@@ -246,15 +248,13 @@ class CatenaryModel:
         self._t = state["t"]
 
     # ---------------------------------------------------------------- step Jacobian
-    def interface_jacobian(self, outputs, inputs) -> np.ndarray:
-        """Step Jacobian d outputs(t+dt) / d inputs over the last step (n_out x n_in, SI units,
-        port names): the state at t fixed, the active set of the step (slack droppers, contact
-        on/off) frozen, x_pantograph and z_head interpolated over the sub-steps as the step does
-        (README.md "Step Jacobian"); before the first step the instantaneous derivative.
-        Linear formulation only (the C core's tangent-linear pass)."""
-        if not self._native:
-            raise NotImplementedError("catenary: the step Jacobian is provided by the linear "
-                                      "formulation only (numerics.formulation = 'linear')")
+    def _step_jacobian(self, outputs, inputs) -> np.ndarray:
+        """``interface_jacobian(outputs, inputs)`` of the linear formulation (the C core's
+        tangent-linear pass; the co-rotational formulation has no such method): step Jacobian
+        d outputs(t+dt) / d inputs over the last step (n_out x n_in, SI units, port names), the
+        state at t fixed, the active set of the step (slack droppers, contact on/off) frozen,
+        x_pantograph and z_head interpolated over the sub-steps as the step does (README.md
+        "Step Jacobian"); before the first step the instantaneous derivative."""
         rows = {n: i for i, n in enumerate(self.dyn.JACOBIAN_OUTPUTS
                                            + self.dyn.JACOBIAN_LINE_OUTPUTS)}
         cols = {n: i for i, n in enumerate(self.dyn.JACOBIAN_INPUTS)}

@@ -128,4 +128,6 @@ def test_runtime_errors_name_the_reason():
 def test_corotational_catenary_opts_out():
     rt = _runtime("catenary", formulation="corotational", n_spans=2)
     assert not rt.provides_interface_jacobian
-    assert _runtime("catenary").provides_interface_jacobian
+    assert not callable(getattr(rt.core, "interface_jacobian", None))
+    lin = _runtime("catenary")
+    assert lin.provides_interface_jacobian and callable(lin.core.interface_jacobian)
