@@ -16,7 +16,15 @@ from tests.conftest import DEMO, ROOT
 from tests.unit.scripted_slaves import Script, system_of
 
 
-def test_sigint_ends_the_run_at_a_step_boundary_with_the_csv_complete(tmp_path):
+@pytest.fixture
+def foreground_sigint():
+    """Python's own SIGINT handler, as in a terminal (a background job starts with SIGINT ignored)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_sigint_ends_the_run_at_a_step_boundary_with_the_csv_complete(tmp_path, foreground_sigint):
     system, slaves = system_of({"a": Script(sigint_at=0.005), "b": Script()}, stop_time=1.0)
     csv = tmp_path / "timeseries.csv"
     with pytest.raises(Interrupted) as err:
