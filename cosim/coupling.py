@@ -73,6 +73,18 @@ def _decoder(kind: str, strings: StringTable):
     return lambda x: int(round(x))
 
 
+def _port(slave, method: str, fallback: str, vrs: np.ndarray):
+    """A slave's (buffer, transfer) of ``vrs`` (:meth:`cosim.slaves.SlaveBase.input_port`);
+    a slave without ports (a test double of the Slave protocol) gets one over its
+    set_real/get_real."""
+    make = getattr(slave, method, None)
+    if make is not None:
+        return make(vrs)
+    buf = np.zeros(len(vrs))
+    call = getattr(slave, fallback)
+    return buf, lambda: call(vrs, buf)
+
+
 class Coupling:
     """Y, the input/output buffers of every slave, and the history of accepted points."""
 
@@ -102,8 +114,21 @@ class Coupling:
                                  plan.in_hi[k][real_pos]))
             self.in_vrs.append(s.real_vrs([ins[p][0] for p in real_pos]))
             self.in_groups.append(self._groups(s, ins))
-        self.out_buf = [np.zeros(len(v)) for v in self.out_vrs]
-        self.in_buf = [np.zeros(len(v)) for v in self.in_vrs]
+        # per slave, made once: the buffer of its Real inputs and the call that passes it (one
+        # fmi2SetReal), the buffer of its Real outputs and the call that fills it; the bounded
+        # inputs' positions in the buffer with their range (clipped one by one: usually one or
+        # two of them, not worth two ufuncs over the whole buffer)
+        self.in_buf, self.in_push, self.out_buf, self.out_pull, self.in_clip = [], [], [], [], []
+        for k, s in enumerate(slaves):
+            buf, push = _port(s, "input_port", "set_real", self.in_vrs[k])
+            self.in_buf.append(buf)
+            self.in_push.append(push)
+            buf, pull = _port(s, "output_port", "get_real", self.out_vrs[k])
+            self.out_buf.append(buf)
+            self.out_pull.append(pull)
+            _, lo, hi = self.in_real[k]
+            self.in_clip.append([(p, float(lo[p]), float(hi[p])) for p in range(len(lo))
+                                 if lo[p] > -np.inf or hi[p] < np.inf])
         self.discrete = plan.discrete_idx
         self.discrete_buf = np.zeros(len(self.discrete))
         # each slave's discrete output slots (Gauss–Seidel hands them on unaveraged)
@@ -147,14 +172,17 @@ class Coupling:
         self._apply_inputs(k, u)
 
     def _apply_inputs(self, k: int, u: np.ndarray) -> None:
-        src, lo, hi = self.in_real[k]
+        src = self.in_real[k][0]
         if len(src):
             buf = self.in_buf[k]
-            u.take(src, out=buf)
-            if self.plan.in_bounded[k]:   # (two ufuncs into the buffer: no temporary array)
-                np.maximum(buf, lo, out=buf)
-                np.minimum(buf, hi, out=buf)
-            self.slaves[k].set_real(self.in_vrs[k], buf)
+            u.take(src, out=buf)          # (straight into the slave's transfer buffer)
+            for p, lo, hi in self.in_clip[k]:   # max(lo, min(hi, x)) as np.maximum/minimum:
+                x = buf[p]                      # NaN and -0.0 pass unchanged
+                if x < lo:
+                    buf[p] = lo
+                elif x > hi:
+                    buf[p] = hi
+            self.in_push[k]()
         for kind, vrs, slots, decode in self.in_groups[k]:
             self.slaves[k].set_discrete(kind, vrs, [decode(x) for x in u[slots].tolist()])
 
@@ -174,7 +202,8 @@ class Coupling:
     def read_slave_outputs(self, k: int) -> None:
         """Slave k's outputs, as it gives them now, into Y (Real ones checked finite)."""
         if len(self.out_vrs[k]):
-            buf = self.slaves[k].get_real(self.out_vrs[k], self.out_buf[k])
+            buf = self.out_buf[k]
+            self.out_pull[k]()
             self.check_finite(k, buf, self.t_end)
             self.y[self.out_real_idx[k]] = buf
         for kind, vrs, slots, _ in self.out_groups[k]:
@@ -185,8 +214,8 @@ class Coupling:
 
     def check_finite(self, k: int, values: np.ndarray, t: float) -> None:
         """A non-finite output of slave k is an error naming slave k (its producer)."""
-        if math.isfinite(values.sum()):   # (one sum: no temporary array in the step)
-            return
+        if math.isfinite(values.dot(values)):   # (one product: no temporary array; finite
+            return                              # unless a value is not, or |x| > 1e154)
         real = [v for v, j in zip(self.plan.out_vars[k], self.plan.out_idx[k].tolist())
                 if self.plan.kinds[j] == "Real"]
         bad = [(v, x) for v, x in zip(real, values.tolist())

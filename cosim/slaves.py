@@ -163,6 +163,19 @@ class SlaveBase:
     def real_vrs(self, names) -> np.ndarray:
         return np.array([self.variables[n].vr for n in names], dtype=np.uint32)
 
+    # -- the hot path: one buffer and one call per direction, made once ------------------------
+    def input_port(self, vrs: np.ndarray):
+        """(values, push) for the Real inputs ``vrs``: the master writes ``values`` in place and
+        ``push()`` passes them to the slave (one set_real). Made once per connection set."""
+        values = np.zeros(len(vrs))
+        return values, lambda: self.set_real(vrs, values)
+
+    def output_port(self, vrs: np.ndarray):
+        """(values, pull) for the Real outputs ``vrs``: ``pull()`` fills ``values`` (one
+        get_real)."""
+        values = np.zeros(len(vrs))
+        return values, lambda: self.get_real(vrs, values)
+
     def inputs(self) -> list[str]:
         return [n for n, v in self.variables.items() if v.causality == "input"]
 
@@ -356,6 +369,31 @@ class FmuSlave(SlaveBase):
             raise self._status_error("fmi2GetReal", status, n_log)
         out[:] = view
         return out
+
+    def _port(self, vrs: np.ndarray, call: str, raw_name: str):
+        """(values, transfer): the numpy view on the ctypes array of ``vrs`` and one bare
+        fmi2SetReal/fmi2GetReal on it (no copy, no argument conversion but the instance)."""
+        _, cvr, cval, n, view = self._buffer(np.array(vrs, dtype=np.uint32))
+        log, perf = self.log, _time.perf_counter
+
+        def transfer():
+            n_log = len(log)
+            t0 = perf()
+            status = getattr(self, raw_name)(self._fmu.component, cvr, n, cval)
+            self.wall_time += perf() - t0
+            if status > 1:
+                raise self._status_error(call, status, n_log)
+        return view, transfer
+
+    def input_port(self, vrs: np.ndarray):
+        if type(self).set_real is not FmuSlave.set_real:   # (a subclass with its own I/O)
+            return super().input_port(vrs)
+        return self._port(vrs, "fmi2SetReal", "_raw_set")
+
+    def output_port(self, vrs: np.ndarray):
+        if type(self).get_real is not FmuSlave.get_real:
+            return super().output_port(vrs)
+        return self._port(vrs, "fmi2GetReal", "_raw_get")
 
     def _discrete_buffer(self, fn: str, vrs: list[int]):
         """(vrs, ctypes value references, ctypes values, n, get, set) of one list of value
