@@ -124,6 +124,12 @@ PLATFORMS = {
 }
 COMMON_FLAGS = ("-std=c99", "-O2", "-g0", "-fvisibility=hidden", "-Wall", "-Wextra",
                 "-Wno-unused-parameter")
+# zig cc (clang) only: its superword-level-parallelism vectoriser packs the scalar recurrences of
+# the catenary's band sweeps and right-hand side into vectors and lengthens their dependent chain
+# (the in-situ step took 1.5x the gcc build's time with it, the same as gcc without it:
+# docs/performance.md); it never changes a result (no reassociation). The target CPU stays
+# each platform's baseline (x86-64: SSE2), no -march=native in a shipped binary.
+ZIG_FLAGS = ("-fno-slp-vectorize",)
 
 
 # -- compilers ------------------------------------------------------------------------------------
@@ -174,7 +180,7 @@ def compile_zig(fmu: NativeFmu, target: str, out: Path, guid: str) -> Path:
     if zig is None:
         raise NativeBuildError("cross-compiling needs the Python package ziglang (pip install "
                                "ziglang)")
-    flags = [*COMMON_FLAGS, "-shared", *_defines(guid, fmu)]
+    flags = [*COMMON_FLAGS, *ZIG_FLAGS, "-shared", *_defines(guid, fmu)]
     if "linux" in target:
         flags += ["-fPIC", "-Wl,--no-undefined"]
     libs = [] if "windows" in target else ["-lm"]
@@ -194,7 +200,7 @@ def content_guid(fmu: NativeFmu) -> str:
     """GUID from everything compiled: the same sources give the same GUID."""
     h = hashlib.sha256()
     h.update(f"pcosim native FMU {fmu.name} framework {FRAMEWORK_VERSION}\n".encode())
-    h.update(" ".join(COMMON_FLAGS + fmu.defines).encode())
+    h.update(" ".join(COMMON_FLAGS + ZIG_FLAGS + fmu.defines).encode())
     for f in fmu.sources() + fmu.headers():
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     return "{" + str(uuid.UUID(bytes=h.digest()[:16], version=5)) + "}"
