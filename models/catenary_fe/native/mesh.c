@@ -465,7 +465,7 @@ int cat_build(pc_catenary *c, char *err, size_t es)
         for (k = 0; k < 6; ++k) {
             int off = M_OFFSETS[i % 2][k];
             double a = (i + off >= 0 && i + off < n) ? row[BW + off] : 0.0;
-            c->M6[(size_t)i * 6 + k] = a;
+            c->M6[M6_AT(i, k)] = a;
             kept += fabs(a);
         }
         if (kept != sum) {

@@ -169,12 +169,11 @@ static void mass_times(const pc_catenary *c, const double *x, double *y)
 {
     int i, k;
     for (i = 0; i < c->n; ++i) {
-        const double *row = c->M6 + (size_t)i * 6;
         double s = 0.0;
         for (k = 0; k < 6; ++k) {
             int jj = i + M_OFFSETS[i % 2][k];
             if (jj >= 0 && jj < c->n)
-                s += row[k] * x[jj];
+                s += c->M6[M6_AT(i, k)] * x[jj];
         }
         y[i] = s;
     }

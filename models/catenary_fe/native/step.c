@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "cat_internal.h"
+#include "band.h"
 
 #if defined(__clang__)            /* no fused multiply-add: the same bits on every path */
 #pragma STDC FP_CONTRACT OFF
@@ -466,36 +467,20 @@ static double mass_row(const pc_catenary *c, int i, const double *x)
     for (k = 0; k < 6; ++k) {
         int j = i + M_OFFSETS[i % 2][k];
         if (j >= 0 && j < c->n)
-            s += c->M6[(size_t)i * 6 + k] * x[j];
+            s += c->M6[M6_AT(i, k)] * x[j];
     }
     return s;
 }
 
-/* b = r_n (known part of (2)) and, in the same pass, the forward sweep du = L^-1 b. */
+/* b = r_n (known part of (2)) and the forward sweep du = P^-1 b (band.c, twisted factor). */
 static void known_rhs_forward(const pc_catenary *c, const step_slot *sl, double *b, double *du)
 {
     const int n = c->n;
     const double c4h = sl->c4h, *R = c->R, *Mv = c->Mv, *ex = c->extra;
-    const double *L = sl->f.L;
-    int i, k;
-    for (i = 0; i < n && i < BW; ++i) {
-        double bi = (R[i] + c4h * Mv[i]) + ex[i], s = bi;
-        b[i] = bi;
-        for (k = BW; k >= 2; --k)
-            if (i - k >= 0)
-                s -= L[(size_t)i * BW + k - 1] * du[i - k];
-        if (i >= 1)
-            s -= L[(size_t)i * BW] * du[i - 1];
-        du[i] = s;
-    }
-    for (; i < n; ++i) {
-        const double *l = L + (size_t)i * BW;
-        double bi = (R[i] + c4h * Mv[i]) + ex[i];
-        double s = bi - (l[4] * du[i - 5] + l[3] * du[i - 4] + l[2] * du[i - 3]
-                         + l[1] * du[i - 2]);
-        b[i] = bi;
-        du[i] = s - l[0] * du[i - 1];
-    }
+    int i;
+    for (i = 0; i < n; ++i)
+        b[i] = (R[i] + c4h * Mv[i]) + ex[i];
+    band_forward_from(&sl->f, b, du);
 }
 
 /* The sparse known forces of r_n (F_k N_k(x_k) and B_S s of the state) into ``extra``
@@ -522,63 +507,52 @@ static void sparse_forces(pc_catenary *c, int set)
 #define RHS_ROW(i) ((R[i] + c4h * Mv[i]) + ex[i])
 
 /* The end of a step: u, R = 2 f0 - 2 K u, M v at t_n+1 (K du = (K_eff du - c_M M du) / c_K,
- * M v_n+1 = (2/h) M du - M v_n, M du row by row from M's six nonzeros) and, in the same pass,
- * the next step's known right-hand side bn and its forward sweep yn for the same h (used if the
- * next step has this length; the same expressions as known_rhs_forward, so the same bits). */
-static void update_and_forward(pc_catenary *c, const step_slot *sl, const double *b,
-                               const double *du, double *bn, double *yn)
+ * M v_n+1 = (2/h) M du - M v_n, M du row by row from M's six nonzeros), the next step's known
+ * right-hand side bn in the same pass, then its forward sweep yn = P^-1 bn for the same h (used
+ * if the next step has this length; the same expressions as known_rhs_forward, so the same
+ * bits). */
+static void update_and_forward(pc_catenary *c, const step_slot *sl, const double *restrict b,
+                               const double *restrict du, double *restrict bn, double *yn)
 {
     const int n = c->n;
     const double aR = sl->aR, aM = sl->aM, c2h = sl->c2h, c4h = sl->c4h;
-    const double *M6 = c->M6, *L = sl->f.L, *ex = c->extra;
-    double *R = c->R, *Mv = c->Mv, *u = c->u;
-    int i, k, lo = 6 < n ? 6 : n, hi = n - 6 > lo ? n - 6 : lo;     /* even: w rows */
+    const double *restrict M6 = c->M6, *restrict ex = c->extra;
+    double *restrict R = c->R, *restrict Mv = c->Mv, *restrict u = c->u;   /* distinct arrays */
+    const pd2 vaR = pd2_set(aR, aR), vaM = pd2_set(aM, aM), vc2h = pd2_set(c2h, c2h);
+    const pd2 vc4h = pd2_set(c4h, c4h);
+    int i, lo = 6 < n ? 6 : n, hi = n - 6 > lo ? n - 6 : lo;     /* even: w rows */
     for (i = 0; i < lo; ++i) {
-        double md = mass_row(c, i, du), s;
+        double md = mass_row(c, i, du);
         R[i] += aR * b[i] + aM * md;
         Mv[i] = c2h * md - Mv[i];
         u[i] += du[i];
-        bn[i] = s = RHS_ROW(i);
-        for (k = BW; k >= 2; --k)
-            if (i - k >= 0)
-                s -= L[(size_t)i * BW + k - 1] * yn[i - k];
-        if (i >= 1)
-            s -= L[(size_t)i * BW] * yn[i - 1];
-        yn[i] = s;
+        bn[i] = RHS_ROW(i);
     }
-    for (i = lo; i < hi; i += 2) {                     /* a w row, then a theta row */
-        const double *m0 = M6 + (size_t)i * 6, *m1 = m0 + 6, *d0 = du + i;
-        const double *l0 = L + (size_t)i * BW, *l1 = l0 + BW;
-        double md0 = ((m0[0] * d0[-4] + m0[1] * d0[-3]) + (m0[2] * d0[0] + m0[3] * d0[1]))
-                   + (m0[4] * d0[4] + m0[5] * d0[5]);
-        double md1 = ((m1[0] * d0[-4] + m1[1] * d0[-3]) + (m1[2] * d0[0] + m1[3] * d0[1]))
-                   + (m1[4] * d0[4] + m1[5] * d0[5]);
-        double r0, r1, s0, s1;
-        R[i] += aR * b[i] + aM * md0;
-        Mv[i] = c2h * md0 - Mv[i];
-        u[i] += d0[0];
-        R[i + 1] += aR * b[i + 1] + aM * md1;
-        Mv[i + 1] = c2h * md1 - Mv[i + 1];
-        u[i + 1] += d0[1];
-        r0 = RHS_ROW(i);
-        r1 = RHS_ROW(i + 1);
-        bn[i] = r0;
-        bn[i + 1] = r1;
-        s0 = r0 - (l0[4] * yn[i - 5] + l0[3] * yn[i - 4] + l0[2] * yn[i - 3] + l0[1] * yn[i - 2]);
-        yn[i] = s0 = s0 - l0[0] * yn[i - 1];
-        s1 = r1 - (l1[4] * yn[i - 4] + l1[3] * yn[i - 3] + l1[2] * yn[i - 2] + l1[1] * yn[i - 1]);
-        yn[i + 1] = s1 - l1[0] * s0;
+    for (i = lo; i < hi; i += 2) {      /* a w row and a theta row at once (the same du) */
+        const double *mp = M6 + (size_t)i * 6, *d0 = du + i;
+        pd2 md = PD2_ADD(PD2_ADD(PD2_ADD(PD2_MUL(pd2_load(mp), pd2_set(d0[-4], d0[-4])),
+                                         PD2_MUL(pd2_load(mp + 2), pd2_set(d0[-3], d0[-3]))),
+                                 PD2_ADD(PD2_MUL(pd2_load(mp + 4), pd2_set(d0[0], d0[0])),
+                                         PD2_MUL(pd2_load(mp + 6), pd2_set(d0[1], d0[1])))),
+                         PD2_ADD(PD2_MUL(pd2_load(mp + 8), pd2_set(d0[4], d0[4])),
+                                 PD2_MUL(pd2_load(mp + 10), pd2_set(d0[5], d0[5]))));
+        pd2 r = PD2_ADD(pd2_load(R + i), PD2_ADD(PD2_MUL(vaR, pd2_load(b + i)),
+                                                 PD2_MUL(vaM, md)));
+        pd2 mv = PD2_SUB(PD2_MUL(vc2h, md), pd2_load(Mv + i));
+        pd2 rhs = PD2_ADD(PD2_ADD(r, PD2_MUL(vc4h, mv)), pd2_load(ex + i));   /* RHS_ROW */
+        pd2_store(R + i, r);
+        pd2_store(Mv + i, mv);
+        pd2_store(u + i, PD2_ADD(pd2_load(u + i), pd2_load(d0)));
+        pd2_store(bn + i, rhs);
     }
     for (i = hi; i < n; ++i) {
-        const double *l = L + (size_t)i * BW;
-        double md = mass_row(c, i, du), r, s;
+        double md = mass_row(c, i, du);
         R[i] += aR * b[i] + aM * md;
         Mv[i] = c2h * md - Mv[i];
         u[i] += du[i];
-        bn[i] = r = RHS_ROW(i);
-        s = r - (l[4] * yn[i - 5] + l[3] * yn[i - 4] + l[2] * yn[i - 3] + l[1] * yn[i - 2]);
-        yn[i] = s - l[0] * yn[i - 1];
+        bn[i] = RHS_ROW(i);
     }
+    band_forward_from(&sl->f, bn, yn);
 }
 
 /* One step of length h to the contact positions xs and head heights zs (end of the step).
