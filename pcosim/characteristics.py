@@ -10,12 +10,82 @@
 
 Only FMI calls (through the slave interface): any pantograph / EM FMU with the port names of
 the contract can be measured.
+
+Both are cached (they take seconds; the report of every run draws them): a result is stored
+under a key made of the FMU file's SHA-256, the component's parameters, the measurement's
+options and this module's source, so any difference recomputes it. The cache folder is
+``$PCOSIM_CACHE_DIR`` if set (empty: no cache), else ``$XDG_CACHE_HOME/pcosim/characteristics``
+or ``~/.cache/pcosim/characteristics``. In-process components (``core = ...``) are not cached.
+An unreadable or damaged cache file is recomputed and rewritten.
 """
 from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
 
 import numpy as np
 
 from cosim.execution import open_slave
+
+CACHE_FORMAT = 1
+
+
+def cache_dir() -> Path | None:
+    """The folder of the cached characteristics (None: caching off)."""
+    env = os.environ.get("PCOSIM_CACHE_DIR")
+    if env is not None:
+        return Path(env) if env else None
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "pcosim" / "characteristics"
+
+
+def _file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def cache_key(kind: str, comp, options: dict) -> str | None:
+    """The content key of one measurement, or None if it is not cached (in-process core, no
+    FMU file)."""
+    if getattr(comp, "core", None) is not None or getattr(comp, "fmu", None) is None:
+        return None
+    path = Path(comp.fmu)
+    if not path.is_file():
+        return None
+    ident = {"format": CACHE_FORMAT, "kind": kind, "fmu_sha256": _file_sha256(path),
+             "parameters": comp.parameters, "options": options,
+             "code": hashlib.sha256(Path(__file__).read_bytes()).hexdigest()}
+    text = json.dumps(ident, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _cached(kind: str, comp, options: dict, compute) -> dict:
+    """``compute()``'s result from the cache if its key is there, else computed and stored."""
+    key, folder = cache_key(kind, comp, options), cache_dir()
+    if key is None or folder is None:
+        return compute()
+    path = folder / f"{kind}_{key[:40]}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["__key__"]) == key:
+                return {k: (float(z[k]) if z[k].ndim == 0 else z[k].copy())
+                        for k in z.files if k != "__key__"}
+    except (OSError, ValueError, KeyError, EOFError):
+        pass   # not cached yet, or damaged: computed again below
+    result = compute()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+        np.savez(tmp, __key__=np.array(key), **{k: np.asarray(v) for k, v in result.items()})
+        tmp.replace(path)
+    except OSError:
+        pass   # a read-only cache folder costs the time, not the result
+    return result
 
 
 def _started(comp, inputs: dict[str, float]):
@@ -32,9 +102,10 @@ def _started(comp, inputs: dict[str, float]):
 
 def static_characteristic(comp, h_range=(1.0, 2.2), z_base: float = 3.9,
                           speed: float = 0.1, dt: float = 1e-3, k_rig: float = 5.0e3,
-                          c_rig: float = 200.0,
-                          em_force: tuple[float, float] = (0.0, 0.0)) -> dict[str, np.ndarray]:
-    """Raising and lowering branches: ``h_up``, ``F_up``, ``h_down``, ``F_down`` [m, N].
+                          c_rig: float = 200.0, em_force: tuple[float, float] = (0.0, 0.0),
+                          cache: bool = True) -> dict[str, np.ndarray]:
+    """Raising and lowering branches: ``h_up``, ``F_up``, ``h_down``, ``F_down`` [m, N]
+    (cached, see the module docstring, unless ``cache`` is false).
 
     The head starts at its default working height (where the drive is calibrated), the rig moves
     at ``speed`` [m/s] (quasi-static: the frame's inertia force m a is zero at constant speed).
@@ -43,6 +114,14 @@ def static_characteristic(comp, h_range=(1.0, 2.2), z_base: float = 3.9,
     held on the strip during the test. Measured with 5 kN/m, 200 N s/m at 0.05 vs 0.1 m/s, the
     branch means differ by < 0.5 N; the ripple (head mode) is about ±3 N at 0.1 m/s.
     """
+    options = {"h_range": list(map(float, h_range)), "z_base": z_base, "speed": speed,
+               "dt": dt, "k_rig": k_rig, "c_rig": c_rig, "em_force": list(map(float, em_force))}
+    run = lambda: _static_characteristic(comp, h_range, z_base, speed, dt, k_rig, c_rig,  # noqa: E731
+                                         em_force)
+    return _cached("static", comp, options, run) if cache else run()
+
+
+def _static_characteristic(comp, h_range, z_base, speed, dt, k_rig, c_rig, em_force):
     s = _started(comp, {"z_base": z_base, "z_head_eq": 0.0, "F_em_x": em_force[0],
                         "F_em_z": em_force[1]})
     try:
@@ -79,8 +158,17 @@ def static_characteristic(comp, h_range=(1.0, 2.2), z_base: float = 3.9,
 
 
 def em_characteristic(comp, y_range=(-0.55, 0.55), n: int = 45, x: float = 30.0,
-                      currents: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
-    """EM force components [N] against the lateral contact position on the strip [m]."""
+                      currents: tuple[float, float] | None = None,
+                      cache: bool = True) -> dict[str, np.ndarray]:
+    """EM force components [N] against the lateral contact position on the strip [m] (cached
+    unless ``cache`` is false)."""
+    options = {"y_range": list(map(float, y_range)), "n": n, "x": x,
+               "currents": None if currents is None else list(map(float, currents))}
+    run = lambda: _em_characteristic(comp, y_range, n, x, currents)  # noqa: E731
+    return _cached("em", comp, options, run) if cache else run()
+
+
+def _em_characteristic(comp, y_range, n, x, currents):
     s = _started(comp, {"x_pantograph": x})
     try:
         names = ["x_pantograph", "y_contact"] + (["I_train1", "I_train2"] if currents else [])
