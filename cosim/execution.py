@@ -150,6 +150,7 @@ class Execution:
         self.stats.needs_execution_tool = [s.name for s in self.slaves
                                            if getattr(s, "needs_execution_tool", False)]
         self.record_names = self.plan.record_names
+        self._record_buf = np.zeros(len(self.plan.record_idx))
         self._initialized = False
 
     # -- initialization ------------------------------------------------------------------------
@@ -212,7 +213,10 @@ class Execution:
 
     # -- time loop ------------------------------------------------------------------------------
     def _record(self, t: float) -> None:
-        values = self.coupling.y[self.plan.record_idx]
+        if not self.observers:
+            return
+        values = self._record_buf    # (reused: observers copy what they keep)
+        self.coupling.y.take(self.plan.record_idx, out=values)
         for obs in self.observers:
             obs.record(t, values)
 
