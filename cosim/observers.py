@@ -122,14 +122,16 @@ class CsvObserver:
         self._f = self.path.open("w", buffering=1)
         self._f.write("time," + ",".join(exe.record_names) + "\n")
         self._fmt = value_formatters(exe)
+        # all Real: one %-format of the whole line (the same text as repr of each value)
+        self._line = ",".join(["%r"] * (1 + len(exe.record_names))) + "\n"
 
     def record(self, t: float, values: np.ndarray) -> None:
         if self._n % self.every == 0:
             if self._fmt is None:
-                text = ",".join(map(repr, values.tolist()))
+                self._f.write(self._line % (t, *values.tolist()))
             else:
                 text = ",".join([f(x) for f, x in zip(self._fmt, values.tolist())])
-            self._f.write(repr(t) + "," + text + "\n")
+                self._f.write(repr(t) + "," + text + "\n")
         self._n += 1
 
     def close(self, exe) -> None:
