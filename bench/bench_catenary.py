@@ -2,11 +2,14 @@
 
 Linear formulation (the C core, models/catenary_fe/native/, and its numpy oracle linear.py):
 (a) one native step (contact moving at 250 km/h, time steps 0.5 ms and 0.2 ms, default EN 50318
-    catenary) relative to one band solve of its own K_eff (the solve the step uses: LDL^T, half-
-    bandwidth 5, 4804 DOF), the same step through the core protocol (``CatenaryModel.step``:
-    dicts, input checks, uplift outputs) and one step of the numpy oracle (LinearDynamics). Blocks
-    of steps and blocks of solves are interleaved so that machine load affects all alike; times
-    are the thread's CPU time, each figure the fastest block (the least disturbed one);
+    catenary) relative to one band solve of its own K_eff (the solve the step uses: the twisted
+    L D L^T of band.c, half-bandwidth 5, 4804 DOF) and to the floor of a one-ended solve (a plain
+    C L D L^T of the same K_eff adding each row's x[i-1] term last, bench/floor_solve.c, gcc -O2:
+    one dependent multiply-add per row; its result is checked against the core's), the same step
+    through the core protocol (``CatenaryModel.step``: dicts, input checks, uplift outputs) and
+    one step of the numpy oracle (LinearDynamics). Blocks of steps and blocks of solves are
+    interleaved so that machine load affects all alike; times are the thread's CPU time, each
+    figure the fastest block (the least disturbed one);
 (b) cost per native step and the core's peak memory at 10, 20 and 40 spans, ratios to 10 spans
     (linear growth expected; memory measured as the peak RSS growth of a fresh process);
 (c) time of construction + initialise for 10 spans (mesh, assembly, shape-finding,
@@ -115,6 +118,50 @@ def solves_native(c, dt, n):
     return (_clock() - t) / n
 
 
+class FloorSolve:
+    """The one-ended plain C L D L^T solve of K_eff(dt) (bench/floor_solve.c)."""
+
+    def __init__(self, c, dt: float):
+        import ctypes
+        import tempfile
+        p = load()
+        lib_path = Path(tempfile.mkdtemp(prefix="pcosim_floor_")) / "floor_solve.so"
+        subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", "-o", str(lib_path),
+                        str(ROOT / "bench" / "floor_solve.c")], check=True)
+        self.lib = ctypes.CDLL(str(lib_path))
+        K, M = c.band_matrices()
+        alpha, beta = p.rayleigh_alpha, p.rayleigh_beta
+        ab = (1.0 + 2.0 * beta / dt) * K + (4.0 / dt**2 + 2.0 * alpha / dt) * M
+        self.n = c.n
+        self.ab = np.ascontiguousarray(ab)
+        self.L = np.zeros(self.n * 5)
+        self.dinv = np.zeros(self.n)
+        dp = ctypes.POINTER(ctypes.c_double)
+        self.ptr = lambda a: a.ctypes.data_as(dp)
+        self.lib.floor_factor(ctypes.c_int(self.n), self.ptr(self.ab), self.ptr(self.L),
+                              self.ptr(self.dinv))
+        b = np.full(self.n, 100.0)
+        x = b.copy()
+        self.lib.floor_solve(ctypes.c_int(self.n), self.ptr(self.L), self.ptr(self.dinv),
+                             self.ptr(x))
+        y = b.copy()
+        c.solve_effective(dt, y)
+        self.check = float(np.max(np.abs(x - y)) / np.max(np.abs(y)))
+
+    def solves(self, n: int) -> float:
+        import ctypes
+        b0 = np.full(self.n, 100.0)
+        b = b0.copy()
+        solve, N, L, d, x = (self.lib.floor_solve, ctypes.c_int(self.n), self.ptr(self.L),
+                             self.ptr(self.dinv), self.ptr(b))
+        copy = np.copyto
+        t = _clock()
+        for _ in range(n):
+            copy(b, b0)
+            solve(N, L, d, x)
+        return (_clock() - t) / n
+
+
 def solves_dpbtrs(chol, n):
     from scipy.linalg.lapack import dpbtrs
     b = np.ones((chol.shape[1], 1), order="F")
@@ -133,18 +180,23 @@ def case_a(steps: int) -> None:
         steps_native(c, x0, zh, 0, 50, dt)             # warm: factorisation of this dt
         steps_model(m, x0, zh, 0, 50, dt)
         steps_oracle(d, x0, zd, 0, 50, dt)
-        tn, tm, to, tv = [], [], [], []
+        floor = FloorSolve(c, dt)
+        tn, tm, to, tv, tf = [], [], [], [], []
         k = 50
         for _ in range(BLOCKS):
             tn.append(steps_native(c, x0, zh, k, nb, dt))
             tv.append(solves_native(c, dt, nb))
+            tf.append(floor.solves(nb))
             tm.append(steps_model(m, x0, zh, k, nb, dt))
             to.append(steps_oracle(d, x0, zd, k, nb, dt))
             k += nb
-        sn, sv, sm, so = (float(np.min(v)) for v in (tn, tv, tm, to))
+        sn, sv, sm, so, sf = (float(np.min(v)) for v in (tn, tv, tm, to, tf))
         print(f"(a) 10 spans, {c.n} DOF, dt = {dt * 1e3} ms, {SPEED * 3.6:.0f} km/h")
         print(f"    native step {sn * 1e6:.1f} us, one band solve of its K_eff {sv * 1e6:.1f} us "
               f"-> step / solve = {sn / sv:.2f}")
+        print(f"    one-ended plain L D L^T solve (floor of a one-ended solve) {sf * 1e6:.1f} us "
+              f"-> twisted solve / floor = {sv / sf:.2f}, step / floor = {sn / sf:.2f} "
+              f"(floor's result vs the core's: {floor.check:.1e} relative)")
         print(f"    through CatenaryModel.step {sm * 1e6:.1f} us ({sm / sn:.2f} x the native "
               f"step); numpy oracle step {so * 1e6:.1f} us -> oracle / native = {so / sn:.1f}")
 
