@@ -5,9 +5,13 @@ For each scenario (a shortened run, ``--sim`` seconds simulated):
 - the same cores coupled in-process by the same master (no FMI): FMU/in-process ratio,
 - the time spent per FMU (share of the wall time) — where the time goes,
 and for the EN 50318 case: our fixed-step Jacobi vs libcosim's on the same exported SSP.
+With ``--process``: the whole ``pcosim run`` process of each scenario (start-up, run, report),
+twice in fresh processes: with an empty characteristics cache and with the cache the first run
+filled (pcosim/characteristics.py), each as wall time per simulated second, split into the run
+(initialization + stepping, summary.json's wall time) and the rest (imports, loading, report).
 
 Run: .venv/bin/python bench/bench_system.py [--sim 1.0 | --full] [--set KEY=VALUE ...]
-     [--scenarios a.toml b.toml]
+     [--scenarios a.toml b.toml] [--process]
 (e.g. ``--full --set simulation.dt=5e-4 --set algorithm.name=jacobi --set
 algorithm.extrapolation=1 --scenarios scenarios/en50318_250kmh.toml``: the EN 50318 case at the
 step the master comparison finds converged)
@@ -62,6 +66,30 @@ def libcosim_vs_ours(system, sim: float) -> tuple[float, float]:
     return ours, theirs
 
 
+def whole_process(scenario: str, sets: list[str]) -> None:
+    """``pcosim run`` as a user runs it, cold and warm characteristics cache (fresh processes)."""
+    import json
+    import os
+    import subprocess
+    with tempfile.TemporaryDirectory(prefix="pcosim_bench_") as tmp:
+        env = dict(os.environ, PCOSIM_CACHE_DIR=str(Path(tmp) / "cache"))
+        for label in ("empty cache", "warm cache"):
+            out = Path(tmp) / "out"
+            cmd = [sys.executable, "-m", "pcosim.cli", "run", str(ROOT / scenario), "--out",
+                   str(out), *[a for kv in sets for a in ("--set", kv)]]
+            t0 = time.perf_counter()
+            res = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
+            wall = time.perf_counter() - t0
+            if res.returncode:
+                print(f"  pcosim run failed ({res.returncode}): {res.stderr.strip()[-500:]}")
+                return
+            summary = json.loads((out / "summary.json").read_text())
+            sim, run = summary["simulated_time_s"], summary["wall_time_s"]
+            print(f"  pcosim run, {label}: {wall:6.2f} s for {sim:g} s simulated -> "
+                  f"{wall / sim:.2f} s wall per simulated s (real-time factor {sim / wall:.2f}); "
+                  f"run {run:.2f} s, the rest (start-up, report) {wall - run:.2f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sim", type=float, default=1.0, help="simulated seconds per run")
@@ -70,6 +98,8 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario override, as for pcosim run (e.g. simulation.dt=5e-4)")
     ap.add_argument("--no-libcosim", action="store_true")
+    ap.add_argument("--process", action="store_true",
+                    help="also time the whole pcosim run process (cold and warm cache)")
     args = ap.parse_args()
     from pcosim.cli import load_system, parse_sets
     for sc in args.scenarios:
@@ -96,6 +126,9 @@ def main() -> None:
             print(f"    {name:12s} {100 * t / stepping:5.1f} %  {1e6 * t / n:6.0f} µs/step "
                   f"(in-process core: {100 * per_core.get(name, 0) / core_stepping:5.1f} %)")
         print(f"    {'master':12s} {100 * master / stepping:5.1f} %  {1e6 * master / n:6.0f} µs/step")
+        if args.process:
+            whole_process(sc, args.set if args.full else args.set + [f"simulation.stop_time="
+                                                                    f"{args.sim}"])
         if "en50318" in sc and not args.no_libcosim:
             ours, theirs = libcosim_vs_ours(system, sim)
             print(f"  fixed-step Jacobi, same FMUs: ours {ours:.2f} s, libcosim {theirs:.2f} s,"

@@ -204,7 +204,8 @@ class Coupling:
         if len(self.out_vrs[k]):
             buf = self.out_buf[k]
             self.out_pull[k]()
-            self.check_finite(k, buf, self.t_end)
+            if not math.isfinite(buf.dot(buf)):   # (the fast path of check_finite, inline)
+                self.check_finite(k, buf, self.t_end)
             self.y[self.out_real_idx[k]] = buf
         for kind, vrs, slots, _ in self.out_groups[k]:
             values = self.slaves[k].get_discrete(kind, vrs)
