@@ -86,6 +86,9 @@ class MasterAlgorithm:
     def __init__(self, order: int, sequence: list[int]):
         self.extrapolation = order
         self.sequence = sequence   # indices of slaves in stepping order
+        # the interface-Jacobian coupling (cosim.interface_jacobian) sets this to one vector
+        # per slave during its predictor pass: the held inputs each slave was given
+        self.seen: list[np.ndarray] | None = None
 
     def held_inputs(self, c, t: float, dt: float, held):
         """The value each coupling variable is held at over [t, t+dt]."""
@@ -116,6 +119,9 @@ class JacobiAlgorithm(MasterAlgorithm):
         u = self.held_inputs(c, t, dt, held)
         for i in self.sequence:
             c.set_inputs(i, u)
+        if self.seen is not None:
+            for i in self.sequence:
+                self.seen[i][:] = u
         discarded = None
         for i in self.sequence:
             if i in stepped and c.step(i, t, dt) is Status.DISCARD and discarded is None:
@@ -137,6 +143,8 @@ class GaussSeidelAlgorithm(MasterAlgorithm):
         y_old = c.history.values[0]
         for i in self.sequence:
             c.set_inputs(i, u)
+            if self.seen is not None:
+                self.seen[i][:] = u
             if i in stepped and c.step(i, t, dt) is Status.DISCARD:
                 return i
             c.read_outputs(i)

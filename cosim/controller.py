@@ -36,6 +36,7 @@ from .adaptive import StepLog, StepSizeController
 from .coupling import Coupling, Macro
 from .energy import PowerBonds
 from .errors import ScenarioError, SlaveError
+from .interface_jacobian import InterfaceJacobian
 from .plan import ConnectionPlan
 from .slaves import Status
 from .system import Algorithm
@@ -93,6 +94,14 @@ class StepController:
         self.bonds = bonds if bonds is not None and len(bonds) else None
         if self.bonds is not None and settings.nepce.enabled:
             coupling.correction = self.bonds.correction
+        # interface-Jacobian coupling: the linearly implicit step, or the Newton iteration
+        self.newton = settings.iteration.enabled and settings.iteration.update == "newton"
+        self.ij: InterfaceJacobian | None = None
+        if settings.jacobian.enabled or self.newton:
+            if coupling.correction is not None:
+                raise ScenarioError("'algorithm.nepce' cannot be combined with the "
+                                    "interface-Jacobian coupling")
+            self.ij = InterfaceJacobian(coupling, plan, settings, "algorithm.jacobian")
         self.step_log: StepLog | None = None
         if self.adaptive:
             self._check_adaptive()
@@ -208,6 +217,8 @@ class StepController:
 
     def _passes(self, t: float, dt: float) -> int | None:
         c, it = self.c, self.settings.iteration
+        if self.ij is not None:
+            return self._jacobian_passes(t, dt)
         if not it.enabled:
             discarded = self.algorithm.advance(c, t, dt, None, self.stepped)
             if discarded is None:
@@ -235,6 +246,51 @@ class StepController:
             return None
         finally:
             self._free(saved)
+
+    def _jacobian_passes(self, t: float, dt: float) -> int | None:
+        """Predictor, linear coupling solve, corrector (cosim.interface_jacobian); with
+        ``iteration.update = "newton"`` the corrector is repeated until the coupling residual is
+        within the iteration's tolerances. Only the loop components are restored."""
+        ij, c = self.ij, self.c
+        y0 = c.history.values[0]
+        refresh = ij.refresh_due(dt)
+        saved = ij.save() if ij.needs_states(dt) else None
+        try:
+            self.algorithm.seen = ij.seen
+            try:
+                discarded = self.algorithm.advance(c, t, dt, None, self.stepped)
+            finally:
+                self.algorithm.seen = None
+            if discarded is not None:
+                return discarded
+            c.refresh_feedthrough()
+            if refresh:
+                ij.evaluate(t, dt, saved)
+            ij.since += 1
+            ij.residual(y0)
+            ij.apply()
+            if not self.newton and self.settings.jacobian.corrector == "linear":
+                ij.correct_linear()   # no repeated step: the outputs corrected by D·Δu
+                return None
+            passes = self.settings.iteration.max_iterations if self.newton else 1
+            for n in range(passes):
+                if n:
+                    ij.apply()
+                    ij.counters.newton_iterations += 1
+                    self.counters.iterations += 1
+                discarded = ij.redo(t, dt, saved, self.plan.sequence)
+                if discarded is not None:
+                    return discarded
+                c.refresh_feedthrough()
+                if not self.newton:
+                    break
+                ij.residual(y0)
+                if ij.converged():
+                    break
+            return None
+        finally:
+            if saved is not None:
+                ij.free(saved)
 
     def _adaptive_step(self, t_ticks: int, base_ticks: int, stop_ticks: int) -> None:
         """One accepted step of the size the step-size controller chose (cosim.adaptive)."""

@@ -59,6 +59,8 @@ class RunStats:
     adaptive: dict = field(default_factory=dict)
     # [[algorithm.power_bonds]]: energy drift of the interface (cosim.energy)
     power_bonds: list = field(default_factory=list)
+    # [algorithm.jacobian] / iteration.update = "newton": derivative calls, FD and redo steps
+    jacobian: dict = field(default_factory=dict)
     # "component.name" -> value of every Real/Integer calculated parameter (after initialization)
     calculated_parameters: dict[str, float] = field(default_factory=dict)
 
@@ -258,6 +260,8 @@ class Execution:
         st.discards = self.coupling.discards
         if self.controller.step_log is not None:
             st.adaptive = self.controller.step_log.summary()
+        if getattr(self.controller, "ij", None) is not None:
+            st.jacobian = self.controller.ij.counters.as_dict()
         if self.controller.bonds is not None:
             st.power_bonds = self.controller.bonds.summary(self.plan)
         st.wall_time_s = _time.perf_counter() - wall0

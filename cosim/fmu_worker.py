@@ -36,10 +36,11 @@ REPLY = struct.Struct("<B3xIII")      # status, value, result bytes, log bytes
 # opcodes
 (INSTANTIATE, SET_PARAMETERS, ENTER_INIT, EXIT_INIT, REGISTER, SET_REAL, GET_REAL, DO_STEP,
  GET_STATE, SET_STATE, FREE_STATE, SERIALIZE, DESERIALIZE, TERMINATE, EXIT, SET_DISCRETE,
- GET_DISCRETE) = range(17)
+ GET_DISCRETE, DIRECTIONAL_DERIVATIVE) = range(18)
 OP_NAMES = ("instantiate", "set_parameters", "enter_init", "exit_init", "register", "set_real",
             "get_real", "do_step", "get_state", "set_state", "free_state", "serialize_state",
-            "deserialize_state", "terminate", "exit", "set_discrete", "get_discrete")
+            "deserialize_state", "terminate", "exit", "set_discrete", "get_discrete",
+            "directional_derivative")
 
 # reply status
 OK, FALSE, FAILED, READY = 0, 1, 2, 3
@@ -149,6 +150,15 @@ class Worker:
         elif op == GET_DISCRETE:
             kind, vrs = json.loads(payload.decode("utf-8"))
             return OK, 0, json.dumps(s.get_discrete(kind, vrs)).encode("utf-8")
+        elif op == DIRECTIONAL_DERIVATIVE:   # arg: n unknowns; payload: vrs, vrs, seed (float64)
+            np = self._np
+            n_known = (len(payload) - 4 * arg) // 12
+            unknown = np.frombuffer(payload, dtype=np.uint32, count=arg)
+            known = np.frombuffer(payload, dtype=np.uint32, count=n_known, offset=4 * arg)
+            seed = np.frombuffer(payload, dtype=np.float64, count=n_known,
+                                 offset=4 * (arg + n_known))
+            out = s.directional_derivative(unknown.copy(), known.copy(), seed, np.zeros(arg))
+            return OK, 0, out.tobytes()
         elif op == INSTANTIATE:
             s.instantiate(t)
         elif op == SET_PARAMETERS:

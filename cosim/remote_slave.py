@@ -102,6 +102,7 @@ class RemoteFmuSlave(SlaveBase):
         self.can_vary_step = meta.can_vary_step
         self.once_per_process = meta.once_per_process
         self.needs_execution_tool = meta.needs_execution_tool
+        self.provides_step_jacobian = meta.provides_step_jacobian
         self.separate_process = True
         self.timeout = float(timeout)
         self.start_timeout = float(start_timeout)
@@ -396,6 +397,18 @@ class RemoteFmuSlave(SlaveBase):
         self.t = t
         status, _, _ = self._request(W.DO_STEP, "fmi2DoStep", t=t, dt=dt)
         return Status.OK if status == W.OK else Status.DISCARD
+
+    def directional_derivative(self, unknown_vrs: np.ndarray, known_vrs: np.ndarray,
+                               seed: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """fmi2GetDirectionalDerivative in the worker (value references and seed in the payload,
+        the derivatives in the result)."""
+        payload = (np.asarray(unknown_vrs, dtype=np.uint32).tobytes()
+                   + np.asarray(known_vrs, dtype=np.uint32).tobytes()
+                   + np.asarray(seed, dtype=np.float64).tobytes())
+        result = self._request(W.DIRECTIONAL_DERIVATIVE, "fmi2GetDirectionalDerivative",
+                               len(unknown_vrs), payload)[2]
+        out[:] = np.frombuffer(result, dtype=np.float64)
+        return out
 
     def get_state(self):
         return self._request(W.GET_STATE, "fmi2GetFMUstate")[1]

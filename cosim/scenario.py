@@ -28,6 +28,15 @@ Format (every key checked; a misspelt key is an error naming the key, the file a
     max_iterations = 10
     rtol = 1e-8
     atol = 1e-10
+    update = "fixed-point"   # or "newton": the interface-Jacobian (Newton) update, with the
+                             # Jacobians of [algorithm.jacobian] (source, refresh_every, fd_step)
+    [algorithm.jacobian]  # interface-Jacobian coupling (cosim/interface_jacobian.py)
+    enabled = false       # true: the linearly implicit step (predictor, linear solve, corrector)
+    source = "auto"       # "fmu" (the FMU's step Jacobian, org.pcosim marker), "fd" (finite
+                          # differences with rollback), "auto" (the FMU's where declared)
+    corrector = "redo"    # or "linear": no repeated step, outputs corrected by D·Δu
+    refresh_every = 1     # a new Jacobian every n-th step
+    fd_step = 1e-6        # relative finite-difference perturbation
     [algorithm.adaptive]  # error-controlled step (cosim/adaptive.py), from simulation.dt
     enabled = false       # (replaces rejection; no multi-rate components)
     rtol = 1e-3
@@ -84,7 +93,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ScenarioError, did_you_mean
-from .system import (ALGORITHMS, Adaptive, Algorithm, Component, Connection, Iteration, Nepce,
+from .system import (ALGORITHMS, ITERATION_UPDATES, JACOBIAN_CORRECTORS, JACOBIAN_SOURCES,
+                     Adaptive, Algorithm, Component, Connection, Iteration, Jacobian, Nepce,
                      PowerBond, Rejection,
                      Simulation, SystemDescription)
 
@@ -102,7 +112,10 @@ SCHEMA: dict[str, Any] = {
         "dt_from_time_points": bool,
         "init_max_iterations": int, "init_tolerance": float,
         "rejection": {"enabled": bool, "rtol": float, "atol": float, "max_halvings": int},
-        "iteration": {"enabled": bool, "max_iterations": int, "rtol": float, "atol": float},
+        "iteration": {"enabled": bool, "max_iterations": int, "rtol": float, "atol": float,
+                      "update": str},
+        "jacobian": {"enabled": bool, "source": str, "corrector": str, "refresh_every": int,
+                     "fd_step": float},
         "adaptive": {"enabled": bool, "rtol": float, "atol": float, "dt_min": float,
                      "dt_max": float, "safety": float, "fac_min": float, "fac_max": float,
                      "estimate": str, "energy_atol": float, "reject": bool},
@@ -118,6 +131,33 @@ SCHEMA: dict[str, Any] = {
 CONNECTION_KEYS = {"from": str, "to": str}
 TICK_S = 1e-9                  # the master's time axis: integer nanoseconds
 MAX_TIME_S = (2**63 - 1) * TICK_S   # the largest time on a signed 64-bit tick axis
+
+
+def _check_jacobian(algorithm: Algorithm, comps, path: Path) -> None:
+    """[algorithm.jacobian] and iteration.update: the choices, and the combinations served."""
+    jac, it = algorithm.jacobian, algorithm.iteration
+    for key, value, choices in (("jacobian.source", jac.source, JACOBIAN_SOURCES),
+                                ("jacobian.corrector", jac.corrector, JACOBIAN_CORRECTORS),
+                                ("iteration.update", it.update, ITERATION_UPDATES)):
+        if value not in choices:
+            raise ScenarioError(f"{path}: 'algorithm.{key}' = {value!r} is not one of "
+                                f"{choices}{did_you_mean(value, choices)}")
+    newton = it.enabled and it.update == "newton"
+    if jac.enabled and it.enabled and not newton:
+        raise ScenarioError(f"{path}: 'algorithm.jacobian.enabled' = true with "
+                            "'algorithm.iteration.enabled' = true: the iteration is then a "
+                            "Newton one; set 'algorithm.iteration.update' = \"newton\" (or "
+                            "turn one of them off)")
+    if (jac.enabled or newton) and algorithm.nepce.enabled:
+        raise ScenarioError(f"{path}: 'algorithm.nepce.enabled' cannot be combined with the "
+                            "interface-Jacobian coupling ('algorithm.jacobian.enabled' / "
+                            "'algorithm.iteration.update' = \"newton\"): the correction would "
+                            "be solved away")
+    if jac.enabled or newton:
+        multi = [c.name for c in comps if c.step_multiple > 1]
+        if multi:
+            raise ScenarioError(f"{path}: the interface-Jacobian coupling cannot serve "
+                                f"multi-rate components (step_multiple > 1: {', '.join(multi)})")
 
 
 def _power_bonds(entries, names, path: Path) -> tuple[PowerBond, ...]:
@@ -414,7 +454,7 @@ def from_dict(data: dict, path: Path) -> SystemDescription:
         raise ScenarioError(f"{path}: 'algorithm.extrapolation' must be 0, 1 or 2")
     given = {k: v for k, v in alg.items()
              if k not in ("name", "order", "rejection", "iteration", "adaptive", "power_bonds",
-                          "nepce")}
+                          "nepce", "jacobian")}
     if "init_tolerance" in given:
         given["init_tolerance"] = float(given["init_tolerance"])
     algorithm = Algorithm(
@@ -425,7 +465,9 @@ def from_dict(data: dict, path: Path) -> SystemDescription:
                              for k, v in alg.get("adaptive", {}).items()}),
         power_bonds=_power_bonds(alg.get("power_bonds", []), names, path),
         nepce=Nepce(**{k: (v if k == "enabled" else float(v))
-                       for k, v in alg.get("nepce", {}).items()}))
+                       for k, v in alg.get("nepce", {}).items()}),
+        jacobian=Jacobian(**{k: (float(v) if k == "fd_step" else v)
+                             for k, v in alg.get("jacobian", {}).items()}))
     for key, value, low, strict in (
             ("rejection.rtol", algorithm.rejection.rtol, 0, False),
             ("rejection.atol", algorithm.rejection.atol, 0, False),
@@ -443,10 +485,13 @@ def from_dict(data: dict, path: Path) -> SystemDescription:
             ("adaptive.fac_max", algorithm.adaptive.fac_max, 1, True),
             ("adaptive.energy_atol", algorithm.adaptive.energy_atol, 0, True),
             ("nepce.gain", algorithm.nepce.gain, 0, False),
-            ("nepce.v_floor", algorithm.nepce.v_floor, 0, True)):
+            ("nepce.v_floor", algorithm.nepce.v_floor, 0, True),
+            ("jacobian.refresh_every", algorithm.jacobian.refresh_every, 1, False),
+            ("jacobian.fd_step", algorithm.jacobian.fd_step, 0, True)):
         if value < low or (strict and value == low):
             raise ScenarioError(f"{path}: 'algorithm.{key}' must be {'>' if strict else '>='} "
                                 f"{low}, got {value}")
+    _check_jacobian(algorithm, comps, path)
     ad = algorithm.adaptive
     if ad.estimate not in ("coupling", "energy"):
         raise ScenarioError(f"{path}: 'algorithm.adaptive.estimate' = {ad.estimate!r} is not "

@@ -115,6 +115,30 @@ def _bound(value, default: float) -> float:
     return default if value is None or value == "" else float(value)
 
 
+STEP_JACOBIAN_TOOL = "org.pcosim"   # VendorAnnotations tool of the step-Jacobian marker
+
+
+def declares_step_jacobian(unzip_dir: Path, md) -> bool:
+    """The FMU's directional derivative is the *step Jacobian* of the interface-Jacobian
+    contract (docs/master_comparison.md): providesDirectionalDerivative="true" and the marker
+    ``<VendorAnnotations><Tool name="org.pcosim"><InterfaceJacobian semantics="step"/>``. FMI
+    2.0 defines the co-simulation derivative at a fixed state instead, so an FMU without the
+    marker is treated as not providing step Jacobians (finite differences are used)."""
+    from xml.etree import ElementTree
+    if md.coSimulation is None or not md.coSimulation.providesDirectionalDerivative or \
+            not md.fmiVersion.startswith("2"):
+        return False
+    try:
+        root = ElementTree.parse(Path(unzip_dir) / "modelDescription.xml").getroot()
+    except (OSError, ElementTree.ParseError):
+        return False
+    for tool in root.iterfind("VendorAnnotations/Tool"):
+        if tool.get("name") == STEP_JACOBIAN_TOOL and any(
+                el.get("semantics") == "step" for el in tool.iterfind("InterfaceJacobian")):
+            return True
+    return False
+
+
 class Slave(Protocol):
     """What the engine steps: an FMU through fmpy (:class:`FmuSlave`) or a core in-process
     (:class:`CoreSlave`). ``do_step`` returns :class:`Status` ``OK`` or ``DISCARD``; every other
@@ -141,6 +165,10 @@ class Slave(Protocol):
     def real_vrs(self, names) -> np.ndarray: ...
     def outputs(self) -> list[str]: ...
     def calculated_parameters(self) -> dict[str, float]: ...
+    # interface-Jacobian contract: the step Jacobian after the last do_step
+    provides_step_jacobian: bool
+    def directional_derivative(self, unknown_vrs: np.ndarray, known_vrs: np.ndarray,
+                               seed: np.ndarray, out: np.ndarray) -> np.ndarray: ...
 
 
 class SlaveBase:
@@ -199,6 +227,12 @@ class SlaveBase:
     def _calculated_names(self) -> list[tuple[str, str]]:
         return [(n, v.type) for n, v in self.variables.items()
                 if v.causality == "calculatedParameter" and v.type in ("Real", "Integer")]
+
+    provides_step_jacobian = False
+
+    def directional_derivative(self, unknown_vrs, known_vrs, seed, out):
+        raise SlaveError(self.name, "fmi2GetDirectionalDerivative", self.t,
+                         f"'{self.name}' provides no step Jacobian")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -464,6 +498,41 @@ class FmuSlave(SlaveBase):
                                            vr)[0])
         return out
 
+    # -- interface-Jacobian contract (cosim.interface_jacobian) ---------------------------------
+    @property
+    def provides_step_jacobian(self) -> bool:
+        """The FMU declares the step Jacobian (:func:`declares_step_jacobian`)."""
+        known = self.__dict__.get("_step_jacobian")
+        if known is None:
+            known = self.__dict__["_step_jacobian"] = declares_step_jacobian(self.unzip_dir,
+                                                                             self.md)
+        return known
+
+    def directional_derivative(self, unknown_vrs: np.ndarray, known_vrs: np.ndarray,
+                               seed: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """fmi2GetDirectionalDerivative: out_i = Σ_j ∂y_i/∂u_j seed_j (buffers made once per
+        pair of value-reference arrays, so the call allocates nothing)."""
+        key = ("dd", id(unknown_vrs), id(known_vrs))
+        buf = self._buffers.get(key)
+        if buf is None or buf[0] is not unknown_vrs or buf[1] is not known_vrs:
+            nu, nk = len(unknown_vrs), len(known_vrs)
+            dz, dv = (c_double * nu)(), (c_double * nk)()
+            buf = (unknown_vrs, known_vrs, (c_uint * nu)(*unknown_vrs.tolist()), nu,
+                   (c_uint * nk)(*known_vrs.tolist()), nk, dv, dz,
+                   np.ctypeslib.as_array(dv), np.ctypeslib.as_array(dz),
+                   self._fmu._functions["fmi2GetDirectionalDerivative"])
+            self._buffers[key] = buf
+        _, _, cu, nu, ck, nk, dv, dz, dv_view, dz_view, raw = buf
+        dv_view[:] = seed
+        n_log = len(self.log)
+        t0 = _time.perf_counter()
+        status = raw(self._fmu.component, cu, nu, ck, nk, dv, dz)
+        self.wall_time += _time.perf_counter() - t0
+        if status > 1:
+            raise self._status_error("fmi2GetDirectionalDerivative", status, n_log)
+        out[:] = dz_view
+        return out
+
     def get_state(self):
         return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
 
@@ -626,6 +695,25 @@ class CoreSlave(SlaveBase):
             return Status.OK
         self.log.append(f"[discard] {reason}")
         return Status.DISCARD
+
+    # -- interface-Jacobian contract: the core's ``interface_jacobian(outputs, inputs)`` --------
+    @property
+    def provides_step_jacobian(self) -> bool:
+        """The core has ``interface_jacobian`` (known once it is built: after initialization)."""
+        core = self._rt.core
+        return core is not None and callable(getattr(core, "interface_jacobian", None))
+
+    def directional_derivative(self, unknown_vrs: np.ndarray, known_vrs: np.ndarray,
+                               seed: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """The core's step Jacobian (n_out × n_in, SI units) times ``seed``."""
+        if not self.provides_step_jacobian:
+            return super().directional_derivative(unknown_vrs, known_vrs, seed, out)
+        names = self._names
+        jac = self._call(self._rt.core.interface_jacobian,
+                         [names[v] for v in unknown_vrs.tolist()],
+                         [names[v] for v in known_vrs.tolist()])
+        np.dot(np.asarray(jac, dtype=float), seed, out=out)
+        return out
 
     def get_state(self):
         return self._rt.get_state()

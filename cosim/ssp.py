@@ -212,7 +212,12 @@ def export_ssp(system: SystemDescription, out: str | Path) -> Path:
         adaptiveEstimate=alg.adaptive.estimate, adaptiveEnergyAtol=repr(alg.adaptive.energy_atol),
         adaptiveReject=str(alg.adaptive.reject).lower(),
         nepce=str(alg.nepce.enabled).lower(), nepceGain=repr(alg.nepce.gain),
-        nepceVFloor=repr(alg.nepce.v_floor))
+        nepceVFloor=repr(alg.nepce.v_floor),
+        iterationUpdate=alg.iteration.update,
+        jacobian=str(alg.jacobian.enabled).lower(), jacobianSource=alg.jacobian.source,
+        jacobianCorrector=alg.jacobian.corrector,
+        jacobianRefreshEvery=str(alg.jacobian.refresh_every),
+        jacobianFdStep=repr(alg.jacobian.fd_step))
     for b in alg.power_bonds:   # [[algorithm.power_bonds]]
         etree.SubElement(alg_el, "PowerBond", force=b.force, velocity=b.velocity)
     if system.record:
@@ -309,6 +314,12 @@ ALGORITHM_ATTRS = {
     "nepce": ("algorithm.nepce.enabled", _bool),
     "nepceGain": ("algorithm.nepce.gain", float),
     "nepceVFloor": ("algorithm.nepce.v_floor", float),
+    "iterationUpdate": ("algorithm.iteration.update", str),
+    "jacobian": ("algorithm.jacobian.enabled", _bool),
+    "jacobianSource": ("algorithm.jacobian.source", str),
+    "jacobianCorrector": ("algorithm.jacobian.corrector", str),
+    "jacobianRefreshEvery": ("algorithm.jacobian.refresh_every", int),
+    "jacobianFdStep": ("algorithm.jacobian.fd_step", float),
 }
 
 

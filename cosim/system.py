@@ -10,6 +10,9 @@ from pathlib import Path
 from typing import Any
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
+JACOBIAN_SOURCES = ("auto", "fmu", "fd")        # algorithm.jacobian.source
+JACOBIAN_CORRECTORS = ("redo", "linear")        # algorithm.jacobian.corrector
+ITERATION_UPDATES = ("fixed-point", "newton")   # algorithm.iteration.update
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,8 @@ class Iteration:
     max_iterations: int = 10
     rtol: float = 1.0e-8
     atol: float = 1.0e-10
+    update: str = "fixed-point"  # "newton": the interface-Jacobian update (cosim.interface_
+                                 # jacobian) instead of the fixed-point one
 
 
 @dataclass(frozen=True)
@@ -103,6 +108,24 @@ class Adaptive:
 
 
 @dataclass(frozen=True)
+class Jacobian:
+    """Interface-Jacobian coupling (:mod:`cosim.interface_jacobian`): the step Jacobians of the
+    components of a coupling loop make the step linearly implicit (one predictor, one linear
+    solve, one corrector), or the iteration a Newton one (``iteration.update = "newton"``)."""
+
+    enabled: bool = False        # the linearly implicit coupling step
+    source: str = "auto"         # "auto": the FMU's step Jacobian where it declares one (or
+                                 # the in-process core's), else finite differences; "fmu": the
+                                 # FMU's only (an error if one does not provide it); "fd":
+                                 # finite differences with rollback for every component
+    corrector: str = "redo"      # "redo": restore and repeat the step with the corrected
+                                 # inputs; "linear": no repeat, the outputs corrected by D·Δu
+    refresh_every: int = 1       # a new Jacobian every n-th communication step (FD costs one
+                                 # step per loop input); also after the step size changed
+    fd_step: float = 1.0e-6      # FD perturbation, relative to |u| + max|y| of the slot [1]
+
+
+@dataclass(frozen=True)
 class Algorithm:
     name: str = "jacobi"                  # jacobi | gauss-seidel
     order: tuple[str, ...] = ()           # Gauss-Seidel order (default: component order)
@@ -112,6 +135,7 @@ class Algorithm:
     adaptive: Adaptive = Adaptive()
     power_bonds: tuple[PowerBond, ...] = ()
     nepce: Nepce = Nepce()
+    jacobian: Jacobian = Jacobian()
     feedthrough: bool = True              # refresh direct-feedthrough outputs at t+dt
     dt_from_time_points: bool = False     # pass dt = t(n+1) - t(n) in floating point (as
                                           # libcosim does) instead of the exact step
