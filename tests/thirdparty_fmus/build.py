@@ -23,7 +23,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 FMI2_HEADERS = ROOT / "fmus" / "native" / "fmi2"
 FMI3_HEADERS = ROOT / "fmus" / "native" / "fmi3"
-FMUS = ("types2", "fixedstep2", "stateless2", "once2", "crash2", "types3")
+FMUS = ("types2", "fixedstep2", "stateless2", "once2", "crash2", "types3", "jacobian2", "nomarker2")
 
 
 class BuildError(Exception):

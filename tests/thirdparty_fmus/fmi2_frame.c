@@ -311,8 +311,16 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2ValueReference z[], size_t nz,
                                         const fmi2Real dv[], fmi2Real dz[])
 {
-    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    return fail(c, "fmi2GetDirectionalDerivative", "not provided");
+    Instance *inst = c;
+    if (model_info.directional_derivative == NULL)
+        return fail(inst, "fmi2GetDirectionalDerivative", "not provided");
+    if (inst->mode != MODE_INITIALIZATION && inst->mode != MODE_STEP)
+        return fail(inst, "fmi2GetDirectionalDerivative", "only in initialization or step mode");
+    if (!check_refs(inst, "fmi2GetDirectionalDerivative", u, nu, model_info.n_real) ||
+        !check_refs(inst, "fmi2GetDirectionalDerivative", z, nz, model_info.n_real))
+        return fmi2Error;
+    refresh(inst);
+    return model_info.directional_derivative(inst, &inst->v, u, nu, z, nz, dv, dz);
 }
 
 /* ---- co-simulation ------------------------------------------------------------------------- */

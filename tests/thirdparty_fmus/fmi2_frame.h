@@ -12,7 +12,7 @@
 
 #include "fmi2Functions.h"
 
-#define FRAME_MAX_VARS 16
+#define FRAME_MAX_VARS 32
 #define FRAME_STRING_LEN 256   /* longer strings are refused with fmi2Error */
 
 typedef struct {
@@ -24,6 +24,8 @@ typedef struct {
     long long steps;                              /* accepted doStep calls */
 } Values;
 
+typedef struct Instance Instance;
+
 typedef struct {
     const char *guid;
     int n_real, n_integer, n_boolean, n_string;   /* value references 0 .. n-1 of each type */
@@ -31,9 +33,13 @@ typedef struct {
     int once_per_process;                         /* canBeInstantiatedOnlyOncePerProcess */
     double fixed_step;                            /* > 0: canHandleVariableCommunicationStepSize
                                                      is false and every step must be this long */
+    /* providesDirectionalDerivative: dz_i = sum_j d(unknown_i)/d(known_j) dv_j (NULL: not
+       provided, fmi2GetDirectionalDerivative answers fmi2Error) */
+    fmi2Status (*directional_derivative)(Instance *inst, const Values *v,
+                                         const fmi2ValueReference unknown[], size_t n_unknown,
+                                         const fmi2ValueReference known[], size_t n_known,
+                                         const fmi2Real dv[], fmi2Real dz[]);
 } ModelInfo;
-
-typedef struct Instance Instance;
 
 /* what each model defines */
 extern const ModelInfo model_info;

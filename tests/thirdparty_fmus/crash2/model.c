@@ -19,6 +19,7 @@ const ModelInfo model_info = {
     1,    /* canGetAndSetFMUstate */
     0,    /* canBeInstantiatedOnlyOncePerProcess */
     0.0,  /* variable communication step */
+    NULL, /* no directional derivatives */
 };
 
 void model_start_values(Values *v)

@@ -17,6 +17,7 @@ const ModelInfo model_info = {
     1,     /* canGetAndSetFMUstate */
     0,     /* canBeInstantiatedOnlyOncePerProcess */
     0.01,  /* the only communication step size [s] */
+    NULL, /* no directional derivatives */
 };
 
 void model_start_values(Values *v)

@@ -16,6 +16,7 @@ const ModelInfo model_info = {
     1,    /* canGetAndSetFMUstate */
     1,    /* canBeInstantiatedOnlyOncePerProcess */
     0.0,  /* variable communication step */
+    NULL, /* no directional derivatives */
 };
 
 static const double PI = 3.14159265358979323846;
