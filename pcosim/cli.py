@@ -135,6 +135,13 @@ def make_parser() -> argparse.ArgumentParser:
                    help="add NEPCE (Gauss-Seidel, order 0) at every dt (needs --bond)")
     c.add_argument("--bond", type=_bond, help="power bond FORCE,VELOCITY "
                    "(e.g. catenary.F_contact,pantograph.v_head)")
+    c.add_argument("--jacobian", default=(), type=_list(_jacobian_source),
+                   help="linearly implicit step (interface Jacobian) at every dt: sources "
+                   "fd,fmu,auto, comma list")
+    c.add_argument("--jacobian-refresh", type=_positive_int, default=1,
+                   help="a new Jacobian every n-th step (with --jacobian)")
+    c.add_argument("--substep", type=_substep, help="COMPONENT.PARAMETER=DT: that parameter "
+                   "= DT in every run whose step exceeds DT (e.g. catenary.dt_internal=2.5e-4)")
     c.add_argument("--workers", type=_positive_int, default=2)
     c.add_argument("--scheduler")
     c.set_defaults(func=cmd_compare)
@@ -228,6 +235,26 @@ def _bond(text: str) -> tuple[str, str]:
     return parts[0], parts[1]
 
 
+def _jacobian_source(text: str) -> str:
+    """fd, fmu or auto (argparse type)."""
+    from cosim.system import JACOBIAN_SOURCES
+    value = text.strip()
+    if value not in JACOBIAN_SOURCES:
+        raise argparse.ArgumentTypeError(f"{text!r}: a Jacobian source is one of "
+                                         f"{', '.join(JACOBIAN_SOURCES)}")
+    return value
+
+
+def _substep(text: str) -> tuple[str, str, float]:
+    """COMPONENT.PARAMETER=DT (argparse type)."""
+    name, _, value = text.partition("=")
+    comp, _, param = name.strip().partition(".")
+    if not comp or not param or not value.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected COMPONENT.PARAMETER=DT, e.g. "
+                                         "catenary.dt_internal=2.5e-4")
+    return comp, param, _positive(value)
+
+
 def _list(conv):
     """A comma list, each item converted by ``conv`` (argparse type)."""
     def parse(text: str) -> tuple:
@@ -247,7 +274,9 @@ def cmd_compare(args) -> int:
                       iterations=args.iteration, rejections=args.rejection,
                       stop_time=args.stop_time, reference_dt=args.reference_dt,
                       workers=args.workers, scheduler=args.scheduler,
-                      adaptive=args.adaptive, ecco=args.ecco, nepce=args.nepce, bond=args.bond)
+                      adaptive=args.adaptive, ecco=args.ecco, nepce=args.nepce, bond=args.bond,
+                      jacobian=args.jacobian, jacobian_refresh=args.jacobian_refresh,
+                      substep=args.substep)
     best = res["best_within_1_percent"]
     print("cheapest within 1 %: " + (f"{best['setting']} dt={best['dt_s']:.3g} s "
                                      f"({100 * best['error']:.2f} %)" if best else "none"))

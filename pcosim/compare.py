@@ -10,8 +10,13 @@ F_m, σ, max and min (20 Hz low-pass, analysis section) from the reference [-].
 The engine's other algorithms join the grid as named settings (:func:`algorithm_runs`): the
 adaptive step (``--adaptive RTOLS``: coupling-error estimate, with rollback), the energy-residual
 step control as libcosim's ECCO does it (``--ecco RTOLS``: no rollback, on the power bond
-``--bond FORCE,VELOCITY``) and NEPCE (``--nepce``: at every step of the grid). An adaptive
+``--bond FORCE,VELOCITY``), NEPCE (``--nepce``: at every step of the grid) and the
+interface-Jacobian coupling (``--jacobian SOURCES``: the linearly implicit step, Gauss–Seidel
+predictor, at every step and extrapolation order of the grid, each Jacobian source given —
+``fd``, ``fmu``, ``auto`` —, refreshed every ``--jacobian-refresh`` steps). An adaptive
 setting starts at the grid's largest step; its "dt" in the table and plots is its mean step.
+``--substep COMPONENT.PARAMETER=DT`` sets that parameter (e.g. the catenary's ``dt_internal``)
+to DT in every run whose communication step exceeds DT (the reference included).
 
 Written: ``compare.csv``, ``compare.md`` (table + conclusion: the cheapest setting within 1 %),
 ``error_vs_dt.png`` (with the fitted order of each setting), ``error_vs_wall.png``.
@@ -55,7 +60,8 @@ def grid(dts, algorithms=("jacobi", "gauss-seidel"), extrapolations=(0, 1),
 
 
 def algorithm_runs(dts, adaptive=(), ecco=(), nepce=False, bond=None, algorithm="gauss-seidel",
-                   stop_time=None) -> list[dict]:
+                   stop_time=None, jacobian=(), jacobian_refresh=1,
+                   extrapolations=(0,)) -> list[dict]:
     """Override sets of the adaptive, ECCO-like and NEPCE settings (each with a ``label``)."""
     runs = []
     bonds = [{"force": bond[0], "velocity": bond[1]}] if bond else None
@@ -84,7 +90,23 @@ def algorithm_runs(dts, adaptive=(), ecco=(), nepce=False, bond=None, algorithm=
             runs.append({**base, "algorithm.extrapolation": 0, "algorithm.power_bonds": bonds,
                          "algorithm.nepce.enabled": True, "algorithm.nepce.v_floor": 0.05,
                          "simulation.dt": dt, "label": "GS ext0 NEPCE"})
+    every = f" every {jacobian_refresh}" if jacobian_refresh > 1 else ""
+    for source, ext, dt in itertools.product(jacobian, extrapolations, dts):
+        runs.append({**base, "algorithm.extrapolation": ext, "algorithm.jacobian.enabled": True,
+                     "algorithm.jacobian.source": source,
+                     "algorithm.jacobian.refresh_every": jacobian_refresh, "simulation.dt": dt,
+                     "label": f"GS ext{ext} lin.-implicit {source}{every}"})
     return runs
+
+
+def with_substep(runs: list[dict], substep) -> list[dict]:
+    """``substep`` = (component, parameter, dt_max): that parameter = dt_max in every run whose
+    step exceeds it."""
+    if not substep:
+        return runs
+    comp, param, dt_max = substep
+    return [{**r, f"components.{comp}.parameters.{param}": dt_max}
+            if r["simulation.dt"] > dt_max * (1 + 1e-9) else r for r in runs]
 
 
 def reference_run(dts, stop_time=None, reference_dt=None) -> dict:
@@ -115,11 +137,14 @@ def run_compare(scenario: str | Path, out: str | Path, dts=(1e-3, 5e-4, 2.5e-4),
     workers = kw.pop("workers", 2)
     scheduler = kw.pop("scheduler", None)
     reference_dt = kw.pop("reference_dt", None)
+    substep = kw.pop("substep", None)
     extra = algorithm_runs(dts, kw.pop("adaptive", ()), kw.pop("ecco", ()),
                            kw.pop("nepce", False), kw.pop("bond", None),
-                           stop_time=kw.get("stop_time"))
-    runs = grid(dts, **kw) + extra
-    ref = reference_run(dts, kw.get("stop_time"), reference_dt)
+                           stop_time=kw.get("stop_time"), jacobian=kw.pop("jacobian", ()),
+                           jacobian_refresh=kw.pop("jacobian_refresh", 1),
+                           extrapolations=kw.get("extrapolations", (0,)))
+    runs = with_substep(grid(dts, **kw) + extra, substep)
+    ref = with_substep([reference_run(dts, kw.get("stop_time"), reference_dt)], substep)[0]
     table = run_study(None, out, scheduler, workers,
                       runs=[{k: v for k, v in r.items() if k != "label"} for r in runs] + [ref],
                       scenario=Path(scenario))
