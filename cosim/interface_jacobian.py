@@ -92,7 +92,7 @@ class InterfaceJacobian:
     def __init__(self, coupling, plan: ConnectionPlan, settings, source: str = "<memory>"):
         self.c, self.plan = coupling, plan
         self.settings = settings.jacobian
-        self.w = 1.0 if settings.extrapolation == 0 else 0.5
+        w_default = 1.0 if settings.extrapolation == 0 else 0.5
         self.newton = settings.iteration.enabled and settings.iteration.update == "newton"
         self.iteration = settings.iteration
         slaves, names = coupling.slaves, plan.names
@@ -130,6 +130,29 @@ class InterfaceJacobian:
             self.seeds[k] = [np.array([1.0 if jj == j else 0.0 for _, jj in fed])
                              for j in ins]
         n = len(loop)
+        # the weight of the end value in each loop slot's held input: 1 (end value) for
+        # extrapolation 0 and for the inputs of the components named in end_value (they
+        # interpolate their inputs over the step themselves), else 1/2 (the trapezoid)
+        end_value = set(self.settings.end_value)
+        unknown = end_value - set(names)
+        if unknown:
+            raise ScenarioError(f"{source}: 'algorithm.jacobian.end_value' names unknown "
+                                f"component(s) {', '.join(sorted(unknown))}")
+        self.w = np.full(n, w_default)
+        for k in self.slaves:
+            if names[k] in end_value:
+                for j in plan.in_src[k].tolist():
+                    if j in pos:
+                        self.w[pos[j]] = 1.0
+        for p_, j in enumerate(loop):
+            consumers = {names[k] for k in self.slaves if j in plan.in_src[k].tolist()}
+            if len(consumers & end_value) not in (0, len(consumers)):
+                raise ScenarioError(f"{source}: 'algorithm.jacobian.end_value': slot "
+                                    f"'{plan.producer(j)}' feeds {', '.join(sorted(consumers))}"
+                                    ", some of them named and some not (one held value per "
+                                    "output)")
+        self.one_minus_w = 1.0 - self.w
+        self.all_end = bool(np.all(self.w == 1.0))
         # each component's block of D (rows × cols) and the loop slots of its rows and columns
         self.blocks = {k: np.zeros((len(self.rows[k]), len(self.cols[k]))) for k in self.slaves}
         self.row_slots = {k: self.loop[self.rows[k]] for k in self.slaves}
@@ -275,7 +298,7 @@ class InterfaceJacobian:
         self.has_E = bool(self.E.any())
         np.copyto(self.Finv, np.linalg.inv(eye - self.E) if self.has_E else eye)
         np.dot(self.Finv, self.S, out=self.D)
-        np.copyto(self.Minv, np.linalg.inv(eye - self.w * self.D))
+        np.copyto(self.Minv, np.linalg.inv(eye - self.w[:, None] * self.D))
         ctr.evaluations += 1
         self.dt_D, self.since = dt, 0
 
@@ -381,11 +404,10 @@ class InterfaceJacobian:
         z = self._offsets(None)   # Gauss–Seidel: each linearised where it was (Jacobi: None)
         if z is not None:
             self.y_p += z
-        w = self.w
-        np.multiply(self.y_p, w, out=r)
-        if w != 1.0:
+        np.multiply(self.y_p, self.w, out=r)
+        if not self.all_end:
             y0.take(loop, out=self.y0buf)
-            self.y0buf *= 1.0 - w
+            self.y0buf *= self.one_minus_w
             r += self.y0buf
         c.u.take(loop, out=self.y0buf)
         r -= self.y0buf

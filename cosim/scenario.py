@@ -37,6 +37,9 @@ Format (every key checked; a misspelt key is an error naming the key, the file a
     corrector = "redo"    # or "linear": no repeated step, outputs corrected by D·Δu
     refresh_every = 1     # a new Jacobian every n-th step
     fd_step = 1e-6        # relative finite-difference perturbation
+    end_value = []        # components whose loop inputs are held at the end value y(t+h)
+                          # (they interpolate over the step themselves); the others take the
+                          # trapezoid mean when extrapolation >= 1
     [algorithm.adaptive]  # error-controlled step (cosim/adaptive.py), from simulation.dt
     enabled = false       # (replaces rejection; no multi-rate components)
     rtol = 1e-3
@@ -115,7 +118,7 @@ SCHEMA: dict[str, Any] = {
         "iteration": {"enabled": bool, "max_iterations": int, "rtol": float, "atol": float,
                       "update": str},
         "jacobian": {"enabled": bool, "source": str, "corrector": str, "refresh_every": int,
-                     "fd_step": float},
+                     "fd_step": float, "end_value": list},
         "adaptive": {"enabled": bool, "rtol": float, "atol": float, "dt_min": float,
                      "dt_max": float, "safety": float, "fac_min": float, "fac_max": float,
                      "estimate": str, "energy_atol": float, "reject": bool},
@@ -153,6 +156,11 @@ def _check_jacobian(algorithm: Algorithm, comps, path: Path) -> None:
                             "interface-Jacobian coupling ('algorithm.jacobian.enabled' / "
                             "'algorithm.iteration.update' = \"newton\"): the correction would "
                             "be solved away")
+    names = {c.name for c in comps}
+    for n in jac.end_value:
+        if n not in names:
+            raise ScenarioError(f"{path}: 'algorithm.jacobian.end_value' names unknown "
+                                f"component '{n}'{did_you_mean(n, names)}")
     if jac.enabled or newton:
         multi = [c.name for c in comps if c.step_multiple > 1]
         if multi:
@@ -466,7 +474,8 @@ def from_dict(data: dict, path: Path) -> SystemDescription:
         power_bonds=_power_bonds(alg.get("power_bonds", []), names, path),
         nepce=Nepce(**{k: (v if k == "enabled" else float(v))
                        for k, v in alg.get("nepce", {}).items()}),
-        jacobian=Jacobian(**{k: (float(v) if k == "fd_step" else v)
+        jacobian=Jacobian(**{k: (float(v) if k == "fd_step" else
+                                 tuple(v) if k == "end_value" else v)
                              for k, v in alg.get("jacobian", {}).items()}))
     for key, value, low, strict in (
             ("rejection.rtol", algorithm.rejection.rtol, 0, False),

@@ -217,7 +217,8 @@ def export_ssp(system: SystemDescription, out: str | Path) -> Path:
         jacobian=str(alg.jacobian.enabled).lower(), jacobianSource=alg.jacobian.source,
         jacobianCorrector=alg.jacobian.corrector,
         jacobianRefreshEvery=str(alg.jacobian.refresh_every),
-        jacobianFdStep=repr(alg.jacobian.fd_step))
+        jacobianFdStep=repr(alg.jacobian.fd_step),
+        jacobianEndValue=" ".join(alg.jacobian.end_value))
     for b in alg.power_bonds:   # [[algorithm.power_bonds]]
         etree.SubElement(alg_el, "PowerBond", force=b.force, velocity=b.velocity)
     if system.record:
@@ -320,6 +321,7 @@ ALGORITHM_ATTRS = {
     "jacobianCorrector": ("algorithm.jacobian.corrector", str),
     "jacobianRefreshEvery": ("algorithm.jacobian.refresh_every", int),
     "jacobianFdStep": ("algorithm.jacobian.fd_step", float),
+    "jacobianEndValue": ("algorithm.jacobian.end_value", str.split),
 }
 
 

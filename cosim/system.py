@@ -123,6 +123,10 @@ class Jacobian:
     refresh_every: int = 1       # a new Jacobian every n-th communication step (FD costs one
                                  # step per loop input); also after the step size changed
     fd_step: float = 1.0e-6      # FD perturbation, relative to |u| + max|y| of the slot [1]
+    end_value: tuple[str, ...] = ()   # components whose loop inputs are held at the end value
+                                 # y(t+h) whatever the extrapolation (they interpolate their
+                                 # inputs over the step themselves); the others' at the
+                                 # trapezoid mean for extrapolation >= 1
 
 
 @dataclass(frozen=True)

@@ -140,6 +140,9 @@ def make_parser() -> argparse.ArgumentParser:
                    "fd,fmu,auto, comma list")
     c.add_argument("--jacobian-refresh", type=_positive_int, default=1,
                    help="a new Jacobian every n-th step (with --jacobian)")
+    c.add_argument("--jacobian-end-value", default=(), type=_list(str),
+                   help="with --jacobian and extrapolation >= 1: components whose loop inputs "
+                   "are held at the end value (they interpolate over the step themselves)")
     c.add_argument("--substep", type=_substep, help="COMPONENT.PARAMETER=DT: that parameter "
                    "= DT in every run whose step exceeds DT (e.g. catenary.dt_internal=2.5e-4)")
     c.add_argument("--workers", type=_positive_int, default=2)
@@ -276,6 +279,7 @@ def cmd_compare(args) -> int:
                       workers=args.workers, scheduler=args.scheduler,
                       adaptive=args.adaptive, ecco=args.ecco, nepce=args.nepce, bond=args.bond,
                       jacobian=args.jacobian, jacobian_refresh=args.jacobian_refresh,
+                      jacobian_end_value=args.jacobian_end_value,
                       substep=args.substep)
     best = res["best_within_1_percent"]
     print("cheapest within 1 %: " + (f"{best['setting']} dt={best['dt_s']:.3g} s "

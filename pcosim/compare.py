@@ -13,7 +13,9 @@ step control as libcosim's ECCO does it (``--ecco RTOLS``: no rollback, on the p
 ``--bond FORCE,VELOCITY``), NEPCE (``--nepce``: at every step of the grid) and the
 interface-Jacobian coupling (``--jacobian SOURCES``: the linearly implicit step, Gauss–Seidel
 predictor, at every step and extrapolation order of the grid, each Jacobian source given —
-``fd``, ``fmu``, ``auto`` —, refreshed every ``--jacobian-refresh`` steps). An adaptive
+``fd``, ``fmu``, ``auto`` —, refreshed every ``--jacobian-refresh`` steps; with extrapolation
+≥ 1 the components of ``--jacobian-end-value`` hold their loop inputs at the end value). An
+adaptive
 setting starts at the grid's largest step; its "dt" in the table and plots is its mean step.
 ``--substep COMPONENT.PARAMETER=DT`` sets that parameter (e.g. the catenary's ``dt_internal``)
 to DT in every run whose communication step exceeds DT (the reference included).
@@ -61,7 +63,7 @@ def grid(dts, algorithms=("jacobi", "gauss-seidel"), extrapolations=(0, 1),
 
 def algorithm_runs(dts, adaptive=(), ecco=(), nepce=False, bond=None, algorithm="gauss-seidel",
                    stop_time=None, jacobian=(), jacobian_refresh=1,
-                   extrapolations=(0,)) -> list[dict]:
+                   extrapolations=(0,), jacobian_end_value=()) -> list[dict]:
     """Override sets of the adaptive, ECCO-like and NEPCE settings (each with a ``label``)."""
     runs = []
     bonds = [{"force": bond[0], "velocity": bond[1]}] if bond else None
@@ -92,10 +94,14 @@ def algorithm_runs(dts, adaptive=(), ecco=(), nepce=False, bond=None, algorithm=
                          "simulation.dt": dt, "label": "GS ext0 NEPCE"})
     every = f" every {jacobian_refresh}" if jacobian_refresh > 1 else ""
     for source, ext, dt in itertools.product(jacobian, extrapolations, dts):
-        runs.append({**base, "algorithm.extrapolation": ext, "algorithm.jacobian.enabled": True,
-                     "algorithm.jacobian.source": source,
-                     "algorithm.jacobian.refresh_every": jacobian_refresh, "simulation.dt": dt,
-                     "label": f"GS ext{ext} lin.-implicit {source}{every}"})
+        end = ""
+        ov = {**base, "algorithm.extrapolation": ext, "algorithm.jacobian.enabled": True,
+              "algorithm.jacobian.source": source,
+              "algorithm.jacobian.refresh_every": jacobian_refresh, "simulation.dt": dt}
+        if jacobian_end_value and ext:   # (order 0 holds every input at its end value anyway)
+            ov["algorithm.jacobian.end_value"] = list(jacobian_end_value)
+            end = f" end:{'+'.join(jacobian_end_value)}"
+        runs.append({**ov, "label": f"GS ext{ext} lin.-implicit {source}{every}{end}"})
     return runs
 
 
@@ -142,6 +148,7 @@ def run_compare(scenario: str | Path, out: str | Path, dts=(1e-3, 5e-4, 2.5e-4),
                            kw.pop("nepce", False), kw.pop("bond", None),
                            stop_time=kw.get("stop_time"), jacobian=kw.pop("jacobian", ()),
                            jacobian_refresh=kw.pop("jacobian_refresh", 1),
+                           jacobian_end_value=kw.pop("jacobian_end_value", ()),
                            extrapolations=kw.get("extrapolations", (0,)))
     runs = with_substep(grid(dts, **kw) + extra, substep)
     ref = with_substep([reference_run(dts, kw.get("stop_time"), reference_dt)], substep)[0]

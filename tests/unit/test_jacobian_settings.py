@@ -50,7 +50,8 @@ def test_settings_survive_ssp_export_and_import(tmp_path):
     system = load_scenario(DEMO, {**ON, "algorithm.jacobian.source": "fd",
                                   "algorithm.jacobian.refresh_every": 3,
                                   "algorithm.jacobian.fd_step": 2e-7,
-                                  "algorithm.jacobian.corrector": "linear"})
+                                  "algorithm.jacobian.corrector": "linear",
+                                  "algorithm.jacobian.end_value": ["mass", "coupling"]})
     back = load_ssp(export_ssp(system, tmp_path / "j.ssp"))
     assert back.algorithm.jacobian == system.algorithm.jacobian
     newton = load_scenario(DEMO, {"algorithm.iteration.enabled": True,
@@ -88,3 +89,19 @@ def test_a_loop_component_that_cannot_roll_back_is_named_before_the_run():
                                jacobian=Jacobian(enabled=True, source="fd"))
     with pytest.raises(ScenarioError, match="'b' of the coupling loop cannot roll back"):
         Execution(system, [], slaves=slaves, build_missing=False)
+
+
+def test_end_value_components_hold_their_loop_inputs_at_the_end_value():
+    """Extrapolation 1: the trapezoid mean (w = 1/2) except for the inputs of the named
+    components (w = 1); unknown names are refused."""
+    scripts = {"a": Script(inputs=("u",)), "b": Script(inputs=("u",))}
+    links = [("a.y", "b.u"), ("b.y", "a.u")]
+    system, slaves = system_of(scripts, links, extrapolation=1,
+                               jacobian=Jacobian(enabled=True, end_value=("b",)))
+    ij = Execution(system, [], slaves=slaves, build_missing=False).controller.ij
+    w = {ij.plan.producer(j): float(x) for j, x in zip(ij.loop, ij.w)}
+    assert w == {"a.y": 1.0, "b.y": 0.5}   # a.y feeds b (end value), b.y feeds a (mean)
+    with pytest.raises(ScenarioError, match="end_value' names unknown component 'pump'"):
+        load_scenario(DEMO, {**ON, "algorithm.jacobian.end_value": ["pump"]})
+    loaded = load_scenario(DEMO, {**ON, "algorithm.jacobian.end_value": ["mass"]})
+    assert loaded.algorithm.jacobian.end_value == ("mass",)
