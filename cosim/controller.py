@@ -254,7 +254,7 @@ class StepController:
         ij, c = self.ij, self.c
         y0 = c.history.values[0]
         refresh = ij.refresh_due(dt)
-        saved = ij.save() if ij.needs_states(dt) else None
+        saved = ij.save()
         try:
             self.algorithm.seen = ij.seen
             try:
@@ -269,11 +269,8 @@ class StepController:
             ij.since += 1
             ij.residual(y0)
             ij.apply()
-            if not self.newton and self.settings.jacobian.corrector == "linear":
-                ij.correct_linear()   # no repeated step: the outputs corrected by D·Δu
-                return None
             passes = self.settings.iteration.max_iterations if self.newton else 1
-            for n in range(passes):
+            for n in range(passes):   # the corrector (Newton: repeated)
                 if n:
                     ij.apply()
                     ij.counters.newton_iterations += 1

@@ -26,9 +26,12 @@ identity on slots):
 
 with u_r the held vector the predictor ended with (for Jacobi u_r = s: the middle term
 vanishes; for Gauss–Seidel each component saw the newer outputs of those before it). The
-corrector either repeats the step of the loop components from their saved state with u*
-(``redo``: for linear components this is the converged implicit coupling, to round-off) or
-keeps the predictor's states and corrects the loop outputs to y_p + D (u* − s) (``linear``).
+corrector repeats the step of the loop components from their saved state with u* (for linear
+components this is the converged implicit coupling, to round-off; components outside the loop
+keep their single step, so one that consumes a loop output saw the predictor's value).
+(A corrector without the repeated step — the states of the predictor kept, the loop outputs
+corrected to y_p + D (u* − s) — was measured and left out: on the split oscillator and on the
+pantograph–catenary case it is as accurate as the explicit coupling, docs/master_comparison.md.)
 With ``iteration.update = "newton"`` the redo is repeated, each time with the residual of the
 last pass, until |w y + (1 − w) y(t) − u| ≤ atol + rtol |u| on every loop slot (the Jacobian of
 the first pass is kept: a chord Newton iteration).
@@ -185,36 +188,18 @@ class InterfaceJacobian:
         self._check_rollback(source)
 
     # -- sources ---------------------------------------------------------------------------------
-    def _will_use_fd(self, k: int) -> bool:
-        s = self.c.slaves[k]
-        mode = self.settings.source
-        return mode == "fd" or (mode == "auto" and not self._declares(s))
-
-    @staticmethod
-    def _declares(slave) -> bool:
-        """Known before initialization for FMUs; an in-process core (built at initialization)
-        counts as providing until it is asked (:meth:`_resolve`)."""
-        from .slaves import CoreSlave
-        return isinstance(slave, CoreSlave) or bool(getattr(slave, "provides_step_jacobian",
-                                                            False))
-
     def _check_rollback(self, source: str) -> None:
-        """A loop component that must be restored (finite differences, redo, Newton) but cannot
-        roll back is named before the run."""
-        redo = self.settings.corrector == "redo" or self.newton
+        """A loop component that cannot roll back is named before the run (the corrector and
+        finite differences restore it)."""
         for k in self.slaves:
             s = self.c.slaves[k]
             if s.can_rollback:
                 continue
-            why = ("finite differences" if self._will_use_fd(k) else
-                   "the redo corrector" if redo else None)
-            if why is None:
-                continue
             raise ScenarioError(
                 f"{source}: component '{s.name}' of the coupling loop cannot roll back "
-                "(canGetAndSetFMUstate = false), but the interface-Jacobian coupling needs it "
-                f"for {why}: use an FMU that provides the step Jacobian with "
-                "'algorithm.jacobian.corrector' = \"linear\", or turn the coupling off")
+                "(canGetAndSetFMUstate = false), but the interface-Jacobian coupling restores "
+                "the loop components to repeat their step (and for finite differences): turn "
+                "the coupling off for this system")
 
     def _resolve(self) -> None:
         """The source of each loop component, once the slaves are initialized."""
@@ -243,15 +228,6 @@ class InterfaceJacobian:
         return (self.dt_D is None or self.since >= self.settings.refresh_every
                 or abs(dt - self.dt_D) > 1e-12 * dt)
 
-    def needs_states(self, dt: float) -> bool:
-        """The predictor must save the loop components' states (redo, Newton, or an FD
-        refresh)."""
-        if self.settings.corrector == "redo" or self.newton:
-            return True
-        if self.sources is None:
-            self._resolve()
-        return self.refresh_due(dt) and "fd" in self.sources.values()
-
     def save(self):
         slaves = self.c.slaves
         return [(k, slaves[k].get_state()) for k in self.slaves]
@@ -266,8 +242,8 @@ class InterfaceJacobian:
 
     def evaluate(self, t: float, dt: float, saved) -> None:
         """D at the predictor (``c.y``: its outputs, feedthrough refreshed; ``seen``: the inputs
-        each got) from each component's source; the slaves are left in their predictor state
-        (FD under the ``linear`` corrector restores it) and (I − w D)⁻¹ is formed.
+        each got) from each component's source (FD leaves a component in a perturbed state:
+        the corrector restores it) and (I − w D)⁻¹ is formed.
 
         A direct-feedthrough output is refreshed with the end values y(t+h) of the others
         after the step (:meth:`cosim.coupling.Coupling.refresh_feedthrough`), so the end values
@@ -336,7 +312,6 @@ class InterfaceJacobian:
         """S_k by finite differences: from the saved state at t, one step per loop input with
         that input perturbed; a feedthrough output read with the inputs at y(t+h)."""
         c, s, col = self.c, self.c.slaves[k], self.buf[k]
-        after = None if self.settings.corrector == "redo" or self.newton else s.get_state()
         y_k = c.y[self.row_slots[k]]
         feed = k in self.feed
         for q, p in enumerate(self.cols[k].tolist()):
@@ -356,10 +331,6 @@ class InterfaceJacobian:
                 c.set_inputs(k, c.y)
             s.get_real(self.out_vrs[k], col)
             self.blocks[k][:, q] = (col - y_k) / h
-        if after is not None:   # the predictor's end state back (no redo follows)
-            s.set_state(after)
-            s.free_state(after)
-            c.set_inputs(k, c.y if feed else self.seen[k])
 
     def _offset(self, k: int, u_loop: np.ndarray | None) -> np.ndarray | None:
         """S_k (u − s_k) for component k (u: ``c.u``, or the loop vector ``u_loop``); None if
@@ -438,14 +409,6 @@ class InterfaceJacobian:
             if k in self.rows:
                 c.read_outputs(k)
         return None
-
-    def correct_linear(self) -> None:
-        """Corrector without a repeated step: the loop outputs y_p + D (u* − s)."""
-        c = self.c
-        z = self._offsets(self.u_star)
-        if z is not None:
-            c.y[self.loop] += z
-        c.u[self.loop] = self.u_star
 
     def converged(self) -> bool:
         """Newton: the residual of the last pass within the iteration's tolerances."""

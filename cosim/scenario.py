@@ -31,10 +31,10 @@ Format (every key checked; a misspelt key is an error naming the key, the file a
     update = "fixed-point"   # or "newton": the interface-Jacobian (Newton) update, with the
                              # Jacobians of [algorithm.jacobian] (source, refresh_every, fd_step)
     [algorithm.jacobian]  # interface-Jacobian coupling (cosim/interface_jacobian.py)
-    enabled = false       # true: the linearly implicit step (predictor, linear solve, corrector)
+    enabled = false       # true: the linearly implicit step (predictor, linear solve, the loop
+                          # components' step repeated with the corrected inputs)
     source = "auto"       # "fmu" (the FMU's step Jacobian, org.pcosim marker), "fd" (finite
                           # differences with rollback), "auto" (the FMU's where declared)
-    corrector = "redo"    # or "linear": no repeated step, outputs corrected by D·Δu
     refresh_every = 1     # a new Jacobian every n-th step
     fd_step = 1e-6        # relative finite-difference perturbation
     end_value = []        # components whose loop inputs are held at the end value y(t+h)
@@ -96,7 +96,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ScenarioError, did_you_mean
-from .system import (ALGORITHMS, ITERATION_UPDATES, JACOBIAN_CORRECTORS, JACOBIAN_SOURCES,
+from .system import (ALGORITHMS, ITERATION_UPDATES, JACOBIAN_SOURCES,
                      Adaptive, Algorithm, Component, Connection, Iteration, Jacobian, Nepce,
                      PowerBond, Rejection,
                      Simulation, SystemDescription)
@@ -117,7 +117,7 @@ SCHEMA: dict[str, Any] = {
         "rejection": {"enabled": bool, "rtol": float, "atol": float, "max_halvings": int},
         "iteration": {"enabled": bool, "max_iterations": int, "rtol": float, "atol": float,
                       "update": str},
-        "jacobian": {"enabled": bool, "source": str, "corrector": str, "refresh_every": int,
+        "jacobian": {"enabled": bool, "source": str, "refresh_every": int,
                      "fd_step": float, "end_value": list},
         "adaptive": {"enabled": bool, "rtol": float, "atol": float, "dt_min": float,
                      "dt_max": float, "safety": float, "fac_min": float, "fac_max": float,
@@ -140,7 +140,6 @@ def _check_jacobian(algorithm: Algorithm, comps, path: Path) -> None:
     """[algorithm.jacobian] and iteration.update: the choices, and the combinations served."""
     jac, it = algorithm.jacobian, algorithm.iteration
     for key, value, choices in (("jacobian.source", jac.source, JACOBIAN_SOURCES),
-                                ("jacobian.corrector", jac.corrector, JACOBIAN_CORRECTORS),
                                 ("iteration.update", it.update, ITERATION_UPDATES)):
         if value not in choices:
             raise ScenarioError(f"{path}: 'algorithm.{key}' = {value!r} is not one of "

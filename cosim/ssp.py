@@ -7,8 +7,8 @@ importers that apply the sets of one name apply them all), the start and stop ti
 ssd:DefaultExperiment, libcosim's ``com.opensimulationplatform`` annotations (a
 FixedStepAlgorithm with the base step; a StepSizeHint of n·dt on a multi-rate component), and
 every master setting in an annotation of type ``org.pcosim.algorithm``: the attributes of its
-``Algorithm`` element (step, record_every, algorithm, extrapolation, rejection, iteration and
-initialization settings), and its children ``StopWhen`` (``simulation.stop_when``), ``Record``
+``Algorithm`` element (step, record_every, algorithm, extrapolation, rejection, iteration,
+adaptive step, NEPCE, interface-Jacobian and initialization settings), and its children ``StopWhen`` (``simulation.stop_when``), ``Record``
 (``record.variables``) and ``Report`` (the ``[report]`` section as JSON).
 
 Import turns the SSD into a scenario table and checks it with the scenario loader, so an SSP
@@ -215,7 +215,6 @@ def export_ssp(system: SystemDescription, out: str | Path) -> Path:
         nepceVFloor=repr(alg.nepce.v_floor),
         iterationUpdate=alg.iteration.update,
         jacobian=str(alg.jacobian.enabled).lower(), jacobianSource=alg.jacobian.source,
-        jacobianCorrector=alg.jacobian.corrector,
         jacobianRefreshEvery=str(alg.jacobian.refresh_every),
         jacobianFdStep=repr(alg.jacobian.fd_step),
         jacobianEndValue=" ".join(alg.jacobian.end_value))
@@ -318,7 +317,6 @@ ALGORITHM_ATTRS = {
     "iterationUpdate": ("algorithm.iteration.update", str),
     "jacobian": ("algorithm.jacobian.enabled", _bool),
     "jacobianSource": ("algorithm.jacobian.source", str),
-    "jacobianCorrector": ("algorithm.jacobian.corrector", str),
     "jacobianRefreshEvery": ("algorithm.jacobian.refresh_every", int),
     "jacobianFdStep": ("algorithm.jacobian.fd_step", float),
     "jacobianEndValue": ("algorithm.jacobian.end_value", str.split),

@@ -11,7 +11,6 @@ from typing import Any
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 JACOBIAN_SOURCES = ("auto", "fmu", "fd")        # algorithm.jacobian.source
-JACOBIAN_CORRECTORS = ("redo", "linear")        # algorithm.jacobian.corrector
 ITERATION_UPDATES = ("fixed-point", "newton")   # algorithm.iteration.update
 
 
@@ -111,15 +110,14 @@ class Adaptive:
 class Jacobian:
     """Interface-Jacobian coupling (:mod:`cosim.interface_jacobian`): the step Jacobians of the
     components of a coupling loop make the step linearly implicit (one predictor, one linear
-    solve, one corrector), or the iteration a Newton one (``iteration.update = "newton"``)."""
+    solve, one corrector: the loop components' step repeated with the corrected inputs), or the
+    iteration a Newton one (``iteration.update = "newton"``)."""
 
     enabled: bool = False        # the linearly implicit coupling step
     source: str = "auto"         # "auto": the FMU's step Jacobian where it declares one (or
                                  # the in-process core's), else finite differences; "fmu": the
                                  # FMU's only (an error if one does not provide it); "fd":
                                  # finite differences with rollback for every component
-    corrector: str = "redo"      # "redo": restore and repeat the step with the corrected
-                                 # inputs; "linear": no repeat, the outputs corrected by D·Δu
     refresh_every: int = 1       # a new Jacobian every n-th communication step (FD costs one
                                  # step per loop input); also after the step size changed
     fd_step: float = 1.0e-6      # FD perturbation, relative to |u| + max|y| of the slot [1]

@@ -20,10 +20,9 @@ ON = {"algorithm.jacobian.enabled": True}
 def test_defaults_are_off_and_the_keys_load():
     assert load_scenario(DEMO).algorithm.jacobian == Jacobian()
     alg = load_scenario(DEMO, {**ON, "algorithm.jacobian.source": "fd",
-                               "algorithm.jacobian.corrector": "linear",
                                "algorithm.jacobian.refresh_every": 5,
                                "algorithm.jacobian.fd_step": 1e-7}).algorithm
-    assert alg.jacobian == Jacobian(True, "fd", "linear", 5, 1e-7)
+    assert alg.jacobian == Jacobian(True, "fd", 5, 1e-7)
     newton = load_scenario(DEMO, {"algorithm.iteration.enabled": True,
                                   "algorithm.iteration.update": "newton"}).algorithm
     assert newton.iteration.update == "newton" and not newton.jacobian.enabled
@@ -32,7 +31,7 @@ def test_defaults_are_off_and_the_keys_load():
 @pytest.mark.parametrize("overrides,message", [
     ({**ON, "algorithm.jacobian.sourc": "fd"}, "unknown key 'algorithm.jacobian.sourc'.*source"),
     ({**ON, "algorithm.jacobian.source": "fmus"}, "'algorithm.jacobian.source' = 'fmus'.*fmu"),
-    ({**ON, "algorithm.jacobian.corrector": "none"}, "'algorithm.jacobian.corrector'"),
+    ({**ON, "algorithm.jacobian.corrector": "linear"}, "unknown key 'algorithm.jacobian.corr"),
     ({**ON, "algorithm.jacobian.refresh_every": 0}, "jacobian.refresh_every' must be >= 1"),
     ({**ON, "algorithm.jacobian.fd_step": 0.0}, "jacobian.fd_step' must be > 0"),
     ({"algorithm.iteration.update": "newtonian"}, "'algorithm.iteration.update'.*newton"),
@@ -50,7 +49,6 @@ def test_settings_survive_ssp_export_and_import(tmp_path):
     system = load_scenario(DEMO, {**ON, "algorithm.jacobian.source": "fd",
                                   "algorithm.jacobian.refresh_every": 3,
                                   "algorithm.jacobian.fd_step": 2e-7,
-                                  "algorithm.jacobian.corrector": "linear",
                                   "algorithm.jacobian.end_value": ["mass", "coupling"]})
     back = load_ssp(export_ssp(system, tmp_path / "j.ssp"))
     assert back.algorithm.jacobian == system.algorithm.jacobian

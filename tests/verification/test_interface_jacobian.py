@@ -73,18 +73,6 @@ def test_observed_order_of_the_linearly_implicit_step(ext, order):
     assert np.polyfit(np.log(dts), np.log(errors), 1)[0] == pytest.approx(order, abs=0.1)
 
 
-def test_linear_corrector_is_the_explicit_coupling_with_corrected_outputs():
-    """No redo: the states are those of the predictor; the result stays within a few per cent
-    of the explicit coupling's error (it does not earn the implicit step's accuracy)."""
-    _, st, e_lin = oscillator(1, jacobian=Jacobian(enabled=True, source="fd",
-                                                   corrector="linear"))
-    _, _, e_plain = oscillator(1)
-    _, _, e_redo = oscillator(1, jacobian=Jacobian(enabled=True, source="fd"))
-    assert st.jacobian["redo_steps"] == 0
-    assert e_lin == pytest.approx(e_plain, rel=0.05)
-    assert e_redo < 0.6 * e_lin
-
-
 def diverges(**kw) -> bool:
     """The run ends in non-finite values (a named error) or far off the exact solution."""
     from cosim.errors import SlaveError
