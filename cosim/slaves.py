@@ -699,18 +699,17 @@ class CoreSlave(SlaveBase):
     # -- interface-Jacobian contract: the core's ``interface_jacobian(outputs, inputs)`` --------
     @property
     def provides_step_jacobian(self) -> bool:
-        """The core has ``interface_jacobian`` (known once it is built: after initialization)."""
-        core = self._rt.core
-        return core is not None and callable(getattr(core, "interface_jacobian", None))
+        """The core gives the step Jacobian (fmus/runtime.py; known once the core is built:
+        after initialization, before it False)."""
+        if self._rt.core is None:
+            return False
+        return bool(self._call(lambda: self._rt.provides_interface_jacobian))
 
     def directional_derivative(self, unknown_vrs: np.ndarray, known_vrs: np.ndarray,
                                seed: np.ndarray, out: np.ndarray) -> np.ndarray:
         """The core's step Jacobian (n_out × n_in, SI units) times ``seed``."""
-        if not self.provides_step_jacobian:
-            return super().directional_derivative(unknown_vrs, known_vrs, seed, out)
         names = self._names
-        jac = self._call(self._rt.core.interface_jacobian,
-                         [names[v] for v in unknown_vrs.tolist()],
+        jac = self._call(self._rt.interface_jacobian, [names[v] for v in unknown_vrs.tolist()],
                          [names[v] for v in known_vrs.tolist()])
         np.dot(np.asarray(jac, dtype=float), seed, out=out)
         return out

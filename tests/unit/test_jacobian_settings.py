@@ -103,3 +103,21 @@ def test_end_value_components_hold_their_loop_inputs_at_the_end_value():
         load_scenario(DEMO, {**ON, "algorithm.jacobian.end_value": ["pump"]})
     loaded = load_scenario(DEMO, {**ON, "algorithm.jacobian.end_value": ["mass"]})
     assert loaded.algorithm.jacobian.end_value == ("mass",)
+
+
+def test_compare_rows_of_the_linearly_implicit_step_and_the_substep():
+    from pcosim.compare import algorithm_runs, label, with_substep
+    runs = algorithm_runs((8e-4, 4e-4), jacobian=("fd", "fmu"), jacobian_refresh=4,
+                          extrapolations=(0, 1), jacobian_end_value=("catenary",))
+    assert len(runs) == 8
+    assert {label(r) for r in runs} == {
+        f"GS ext{e} lin.-implicit {s} every 4" + (" end:catenary" if e else "")
+        for s in ("fd", "fmu") for e in (0, 1)}
+    assert all(r["algorithm.jacobian.enabled"] and r["algorithm.jacobian.refresh_every"] == 4
+               for r in runs)
+    assert all(("algorithm.jacobian.end_value" in r) == (r["algorithm.extrapolation"] == 1)
+               for r in runs)
+    sub = with_substep(runs, ("catenary", "dt_internal", 5e-4))
+    key = "components.catenary.parameters.dt_internal"
+    assert [r.get(key) for r in sub] == [5e-4 if r["simulation.dt"] > 5e-4 else None
+                                         for r in runs]

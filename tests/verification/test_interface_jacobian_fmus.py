@@ -70,3 +70,20 @@ def test_fmu_step_jacobian_gives_the_fd_trajectory(fd_run):
     assert st.jacobian["sources"]["catenary"] == "fmu"
     assert np.max(np.abs(F_j - F)) < 1e-6 * np.max(np.abs(F))
     assert np.max(np.abs(z_j - z)) < 1e-9
+
+
+@pytest.mark.slow
+def test_in_process_cores_step_jacobian_gives_the_fd_trajectory():
+    """The cores' interface_jacobian (the same C cores in-process) against FD with rollback."""
+    from dataclasses import replace
+    base = load_scenario(SMALL, {**BASE, "simulation.stop_time": 0.1, **LI_FD})
+    cores = replace(base, components=tuple(
+        replace(c, fmu=None, core=Path(c.fmu).stem) if c.name in ("catenary", "pantograph")
+        else c for c in base.components))
+    r_fd, _ = run_recorded(cores)
+    auto = replace(cores, algorithm=replace(cores.algorithm, jacobian=replace(
+        cores.algorithm.jacobian, source="auto")))
+    r_core, st = run_recorded(auto)
+    assert st.jacobian["sources"] == {"pantograph": "core", "catenary": "core"}
+    F = r_fd["catenary.F_contact"]
+    assert np.max(np.abs(r_core["catenary.F_contact"] - F)) < 1e-6 * np.max(np.abs(F))
