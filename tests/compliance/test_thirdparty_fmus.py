@@ -319,3 +319,26 @@ def test_archives_hold_the_library_for_their_platform(thirdparty_fmus):
         names = zipfile.ZipFile(path).namelist()
         folder = "x86_64-linux" if fmu_id == "types3" else "linux64"
         assert f"binaries/{folder}/{fmu_id}.so" in names and "modelDescription.xml" in names
+
+
+# ---- jacobian2 ---------------------------------------------------------------------------------
+def test_jacobian2_trapezoidal_oscillator_conserves_energy(thirdparty_fmus):
+    """Undamped, uncoupled: the trapezoidal rule keeps k x² + m v² exactly (it is a Cayley
+    transform of the skew system) and follows x0 cos(ω t) to its phase error ω³ h² t / 12."""
+    m, k, x0 = 1.0, 100.0, 0.1
+    r = simulate_fmu(str(thirdparty_fmus["jacobian2"]), stop_time=1.0, output_interval=H,
+                     start_values={"m": m, "k": k, "x0": x0}, output=["x", "v", "F_c"])
+    energy = k * r["x"] ** 2 + m * r["v"] ** 2
+    assert np.allclose(energy, k * x0 ** 2, rtol=1e-12, atol=0)
+    w, h = math.sqrt(k / m), H / 4   # 4 sub-steps per communication step
+    assert np.max(np.abs(r["x"] - x0 * np.cos(w * r["time"]))) < 2 * x0 * w ** 3 * h ** 2 / 12
+    assert np.all(r["F_c"] == 0.0)   # kc = cc = 0
+
+
+def test_jacobian2_declares_the_step_jacobian_and_nomarker2_does_not(thirdparty_fmus):
+    from cosim.slaves import declares_step_jacobian
+    for fmu_id, marked in (("jacobian2", True), ("nomarker2", False)):
+        path = str(thirdparty_fmus[fmu_id])
+        md = read_model_description(path)
+        assert md.coSimulation.providesDirectionalDerivative
+        assert declares_step_jacobian(extract(path), md) is marked

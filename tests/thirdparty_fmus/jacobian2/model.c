@@ -108,7 +108,7 @@ fmi2Status model_do_step(Instance *inst, Values *v, double H)
     a21 = -k / m;
     a22 = -c / m;
     /* I - hA/2 = [[1, -h/2], [-h a21/2, 1 - h a22/2]]; its inverse times (I + hA/2) and h B */
-    det = (1.0 - 0.5 * h * a22) + 0.25 * h * h * a21;
+    det = (1.0 - 0.5 * h * a22) - 0.25 * h * h * a21;
     {
         const double inv[2][2] = {{(1.0 - 0.5 * h * a22) / det, 0.5 * h / det},
                                   {0.5 * h * a21 / det, 1.0 / det}};
