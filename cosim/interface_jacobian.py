@@ -17,10 +17,14 @@ another of the same cycle consumes. A slot may feed several inputs; its column i
 
 Held input and end value of a slot are tied as in the fixed-point iteration of the step
 controller: u = w·y(t+h) + (1 − w)·y(t), with w = 1 for zero-order hold (extrapolation 0:
-the end value) and w = 1/2 otherwise (the trapezoid). Linearised about the predictor pass
+the end value) and w = 1/2 otherwise (the trapezoid); w = 1 also for the inputs of the
+components named in ``end_value`` (those that interpolate their inputs over the step
+themselves, as the catenary across its sub-steps: their input is the value to reach). With
+W = diag(w) the linear system below has I − W D. Linearised about the predictor pass
 (inputs s_k as component k received them, outputs y_p), y ≈ y_p + D (u − s), and the coupling
-equation becomes the linear system (Sicklinger et al., eq. (27), with the coupling matrix the
-identity on slots):
+equation becomes the linear system (the interface-Jacobian step of Sicklinger et al., with the
+coupling matrix the identity on slots; a direct-feedthrough output enters through its refresh,
+D = (I − E)⁻¹ S, :meth:`InterfaceJacobian.evaluate`):
 
     (I − w D) Δ = w (y_p + D (u_r − s)) + (1 − w) y(t) − u_r,        u* = u_r + Δ
 
@@ -36,8 +40,8 @@ With ``iteration.update = "newton"`` the redo is repeated, each time with the re
 last pass, until |w y + (1 − w) y(t) − u| ≤ atol + rtol |u| on every loop slot (the Jacobian of
 the first pass is kept: a chord Newton iteration).
 
-(I − w D)⁻¹ is formed when the Jacobian is refreshed (every ``refresh_every`` steps and when
-the step size changed); a step then costs one matrix–vector product, no allocation.
+(I − W D)⁻¹ is formed when the Jacobian is refreshed (every ``refresh_every`` steps and when
+the step size changed); a step then costs one matrix–vector product (no matrix is rebuilt).
 """
 from __future__ import annotations
 
@@ -147,7 +151,7 @@ class InterfaceJacobian:
                 for j in plan.in_src[k].tolist():
                     if j in pos:
                         self.w[pos[j]] = 1.0
-        for p_, j in enumerate(loop):
+        for j in loop:
             consumers = {names[k] for k in self.slaves if j in plan.in_src[k].tolist()}
             if len(consumers & end_value) not in (0, len(consumers)):
                 raise ScenarioError(f"{source}: 'algorithm.jacobian.end_value': slot "
