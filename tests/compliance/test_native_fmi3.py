@@ -3,6 +3,7 @@ fmus/native_fmu/fmi3_cs.c): valid for fmpy, and a system running it with the FMI
 and vehicle gives the FMI 2.0 system's numbers, bit for bit; SSP export/import carry it."""
 from __future__ import annotations
 
+import zipfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -13,15 +14,66 @@ from fmpy import read_model_description
 from cosim.execution import Execution
 from cosim.observers import MemoryRecorder
 from cosim.scenario import load_scenario
-from fmus.native_build_fmi3 import build_fmi3_fmu
+from fmus.native_build import (FMI2_CS_FUNCTIONS, elf_needed_and_versions, macho_exports,
+                               pe_exports, zig_command)
+from fmus.native_build_fmi3 import (FMI3_CS_FUNCTIONS, FMI3_PLATFORMS, build_fmi3_fmu,
+                                    instantiation_token)
+from fmus.native_build import NATIVE_FMUS
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "tests" / "data" / "small_en50318.toml"
 
 
+def _all_platform_fmi3(tmp_path: Path) -> Path:
+    """The FMI 3.0 catenary `pcosim build` made (fmus/build/catenary_fmi3.fmu) if its
+    instantiationToken is the digest of today's sources and it has every platform's binary;
+    otherwise a fresh build."""
+    built = ROOT / "fmus" / "build" / "catenary_fmi3.fmu"
+    if built.exists() and read_model_description(str(built)).instantiationToken == \
+            instantiation_token(NATIVE_FMUS["catenary"]):
+        with zipfile.ZipFile(built) as zf:
+            have = {n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/")}
+        if set(FMI3_PLATFORMS) <= have:
+            return built
+    return build_fmi3_fmu("catenary", tmp_path)
+
+
 @pytest.fixture(scope="module")
 def catenary3(tmp_path_factory):
-    return build_fmi3_fmu("catenary", tmp_path_factory.mktemp("fmi3"))
+    return _all_platform_fmi3(tmp_path_factory.mktemp("fmi3"))
+
+
+def test_fmi3_platform_tuples_are_those_of_fmi3():
+    """FMI 3.0 §2.5.1: binaries/<architecture>-<operating system>, one folder per architecture
+    (the FMI 2.0 darwin64 universal file becomes two folders)."""
+    assert set(FMI3_PLATFORMS) == {"x86_64-linux", "x86_64-windows", "x86_64-darwin",
+                                   "aarch64-darwin"}
+    assert FMI3_PLATFORMS["aarch64-darwin"][1:] == ("aarch64-macos", ".dylib")
+    assert FMI3_PLATFORMS["x86_64-linux"][1] == "x86_64-linux-gnu.2.17"
+
+
+@pytest.mark.skipif(zig_command() is None, reason="ziglang not installed")
+def test_every_fmi3_platform_binary_exports_fmi3_cs(catenary3, tmp_path):
+    """Every platform's binary is in the archive and exports every FMI 3.0 co-simulation
+    function of the layer; the Linux one needs only libc/libm with GLIBC <= 2.17."""
+    with zipfile.ZipFile(catenary3) as zf:
+        names = set(zf.namelist())
+        zf.extractall(tmp_path / "x")
+    assert {f"binaries/{t}/catenary{FMI3_PLATFORMS[t][2]}" for t in FMI3_PLATFORMS} <= names
+    b = tmp_path / "x" / "binaries"
+    needed, versions, exported = elf_needed_and_versions(b / "x86_64-linux" / "catenary.so")
+    assert needed <= {"libc.so.6", "libm.so.6"}
+    assert versions and max(tuple(int(x) for x in v[6:].split(".")) for v in versions) <= (2, 17)
+    assert set(FMI3_CS_FUNCTIONS) <= exported
+    assert set(FMI3_CS_FUNCTIONS) <= pe_exports(b / "x86_64-windows" / "catenary.dll")
+    for tup, cpu in (("x86_64-darwin", "x86_64"), ("aarch64-darwin", "arm64")):
+        slices = macho_exports(b / tup / "catenary.dylib")
+        assert set(slices) == {cpu}, tup
+        assert set(FMI3_CS_FUNCTIONS) <= slices[cpu], tup
+    # the readers are not fooled: a name that is not a function of the library is not found
+    assert "fmi3GetClock" in exported and "fmi3SetTime" in exported
+    assert "fmi3Instantiate" not in exported and "fmi2SetTime" not in exported
+    assert not set(FMI3_CS_FUNCTIONS) & set(FMI2_CS_FUNCTIONS)
 
 
 def _run(system):
@@ -36,7 +88,9 @@ def _with(system, fmu):
 
 
 def test_fmi3_catenary_description(catenary3):
-    md = read_model_description(str(catenary3))   # (validated by fmpy when built)
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(catenary3)) == []
+    md = read_model_description(str(catenary3))
     assert md.fmiVersion == "3.0" and md.coSimulation.canGetAndSetFMUstate
     types = {v.name: v.type for v in md.modelVariables}
     assert types["time"] == "Float64" and types["F_contact"] == "Float64"
