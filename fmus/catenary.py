@@ -1,13 +1,16 @@
 """FMU `catenary`: finite-element catenary (EN 50318:2002 reference catenary by default).
 
-No physics here: the port table and the factory of models/catenary_fe/model.py.
-Parameters left at their "from the data file" value (empty string, 0) take the data file's value.
+No physics here: the port table and the factory of models/catenary_fe/model.py. The parameters
+are those of the native FMU `catenary` (fmus/native_fmu/catenary_fmu.c), from the one table of
+fmus/catenary_parameters.py: the same names, units, defaults and meaning, so that `fmu =
+"catenary"` and `core = "catenary"` take the same ``parameters = {...}``. In process,
+``config_file`` may name a data file: the parameters left at their default then take its values;
+``formulation`` may also be 'corotational'.
 """
 
-import math
-
+from . import catenary_parameters as table
 from . import ports
-from .slave_base import FmuSpec, Parameter
+from .slave_base import FmuSpec
 
 SPEC = FmuSpec(
     name="catenary",
@@ -16,48 +19,37 @@ SPEC = FmuSpec(
                 "Newmark with a once-factorised band matrix (linear) or co-rotational beams",
     ports=ports.CATENARY,
     calculated=ports.CATENARY_CALCULATED,
-    parameters=(
-        Parameter("config_file", "", "Catenary data file (TOML, section [catenary]); empty: "
-                  "built-in EN 50318:2002 reference catenary"),
-        Parameter("n_spans", 0, "Number of spans (0: data file value, 10 for EN 50318)"),
-        Parameter("k_contact", 0.0, "Penalty contact stiffness (0: data file value, 50 kN/m "
-                  "[CODE])", "N/m"),
-        Parameter("formulation", "", "'linear' or 'corotational' (empty: data file value, "
-                  "'linear')"),
-        Parameter("dt_internal", 0.0, "Largest internal time step; a longer communication step "
-                  "is split, inputs interpolated linearly (0: data file value; 0 there = one "
-                  "step per communication step)", "s"),
-        Parameter("element_length", 0.0, "Target beam element length (0: data file value, "
-                  "0.5 m)", "m"),
-        Parameter("presag", math.nan, "Mid-span pre-sag of the contact wire, parabolic; the "
-                  "shape-finding sets the dropper lengths for it (NaN: data file value, 0 for "
-                  "EN 50318; as the native FMU's parameter of the same name)", "m"),
-    ),
+    parameters=table.spec_parameters(),
     models=("catenary_fe",),
+    wrappers=("catenary_parameters",),
     default_step=2.0e-4,
 )
 
 
 def make_core(load, params, resources):
-    """CatenaryModel from the data file with the non-default parameters as overrides."""
+    """CatenaryModel from the data file with the parameters not at their default as overrides."""
     model = load("catenary_fe.model")
     path = params["config_file"] or model.DEFAULT_FILE
-    return model.CatenaryModel.from_file(path, data_file_overrides(params))
+    return from_file(lambda ov: model.CatenaryModel.from_file(path, ov), params)
 
 
-def data_file_overrides(params) -> dict:
-    """The parameters not left at their "from the data file" value, as data-file keys."""
-    ov = {}
-    if int(params["n_spans"]) != 0:
-        ov["n_spans"] = int(params["n_spans"])
-    if float(params["k_contact"]) != 0.0:
-        ov["contact_stiffness_N_per_m"] = float(params["k_contact"])
-    if params["formulation"]:
-        ov["numerics.formulation"] = params["formulation"]
-    if float(params["dt_internal"]) != 0.0:
-        ov["numerics.time_step_s"] = float(params["dt_internal"])
-    if float(params["element_length"]) != 0.0:
-        ov["numerics.element_length_m"] = float(params["element_length"])
-    if not math.isnan(float(params.get("presag", math.nan))):
-        ov["presag_m"] = float(params["presag"])
-    return ov
+def from_file(make, params, defaults=None):
+    """``make(overrides)`` with the parameters as data-file overrides; a bad value is a
+    ValueError naming the parameter (the core's key mapped back through KEY_TO_PARAM)."""
+    overrides = table.data_file_overrides(params, defaults)
+    try:
+        return make(overrides)
+    except ValueError as exc:
+        name = table.parameter_of_message(str(exc))
+        if name is None:
+            raise
+        try:
+            renamed = type(exc)(f"{exc} (parameter '{name}')")
+        except TypeError:
+            renamed = ValueError(f"{exc} (parameter '{name}')")
+        raise renamed from None
+
+
+def data_file_overrides(params, defaults=None) -> dict:
+    """The parameters not at their default, as data-file keys (fmus/catenary_parameters.py)."""
+    return table.data_file_overrides(params, defaults)

@@ -4,12 +4,12 @@ No physics here: the port table (fmus/ports.py CATENARY_2P: the first pantograph
 of `catenary`, the second has them suffixed `_2`) and the factory of models/catenary_fe/multi.py.
 `pcosim build` makes the native FMU (fmus/native_fmu/catenary_fmu.c compiled with two contact
 points, fmus/native_build.py); this wrapper is also the in-process core (`core = "catenary_2p"`).
-Parameters left at their "from the data file" value (empty string, 0) take the data file's value.
+The parameters are those of `catenary` (the one table of fmus/catenary_parameters.py).
 """
 
 from . import ports
 from .catenary import SPEC as _SINGLE
-from .catenary import data_file_overrides
+from .catenary import from_file
 from .slave_base import FmuSpec
 
 SPEC = FmuSpec(
@@ -21,7 +21,7 @@ SPEC = FmuSpec(
     calculated=ports.CATENARY_CALCULATED,
     parameters=_SINGLE.parameters,
     models=("catenary_fe",),
-    wrappers=("catenary",),
+    wrappers=("catenary", "catenary_parameters"),
     default_step=2.0e-4,
 )
 

@@ -87,6 +87,7 @@ class NativeFmu:
 
     def headers(self) -> list[Path]:
         out = [FRAMEWORK_DIR / "fmi2_cs.h"] + sorted(FMI2_HEADERS.glob("*.h"))
+        out += sorted(FRAMEWORK_DIR.glob(Path(self.glue).stem + "_*.h"))   # the glue's own
         for d in self.include_dirs:
             out += sorted((ROOT / d).glob("*.h"))
         return out

@@ -13,8 +13,10 @@
  * appended after every other variable (value references are append-only).
  *
  * Parameters: every value of the [catenary] section of models/catenary_fe/data/en50318_2002.toml
- * with its EN 50318:2002 default; the dropper positions are n_droppers plus the fixed set
- * dropper_position_1..16 (the first n_droppers are used, strictly increasing, inside (0,
+ * with its EN 50318:2002 default, from the one parameter table of the catenary
+ * (fmus/catenary_parameters.py, which the in-process cores use too) through the generated
+ * catenary_fmu_params.h (their enum block, their variables, KEY_TO_PARAM); the dropper
+ * positions are n_droppers plus the fixed set dropper_position_1..16 (the first n_droppers are used, strictly increasing, inside (0,
  * span_length)). Today's parameter names (config_file, n_spans, k_contact, formulation,
  * dt_internal, element_length) come first and keep their meaning; config_file must be empty
  * (no data file is read) and formulation 'linear' (the co-rotational formulation is the FMU
@@ -26,6 +28,7 @@
 #include <string.h>
 
 #include "catenary.h"
+#include "catenary_fmu_params.h"
 #include "fmi2_cs.h"
 
 #ifndef PCFMU_GUID
@@ -43,19 +46,13 @@
 #error "PCFMU_N_CONTACTS: 1 or 2"
 #endif
 #define FMU_TAG "FMU '" MODEL_ID "' (instance '%s')"   /* start of every message */
-#define N_DROPPER_PARAMS 16
+#define N_DROPPER_PARAMS PC_CATENARY_N_DROPPER_POSITIONS
 
 enum {
     VR_X_PANTOGRAPH, VR_Z_HEAD, VR_V_HEAD, VR_Y_HEAD, VR_F_STATIC,
     VR_F_CONTACT, VR_Z_WIRE, VR_Y_CONTACT, VR_Z_HEAD_EQ,
     VR_UPLIFT_1, VR_UPLIFT_2, VR_UPLIFT_3, VR_UPLIFT_MAX,
-    VR_CONFIG_FILE, VR_N_SPANS, VR_K_CONTACT, VR_FORMULATION, VR_DT_INTERNAL, VR_ELEMENT_LENGTH,
-    VR_SPAN_LENGTH, VR_ENCUMBRANCE, VR_STAGGER, VR_CW_HEIGHT, VR_PRESAG,
-    VR_N_DROPPERS, VR_DROPPER_POS_1, VR_DROPPER_POS_LAST = VR_DROPPER_POS_1 + N_DROPPER_PARAMS - 1,
-    VR_DROPPER_STIFFNESS, VR_CLAMP_MASS_MW, VR_CLAMP_MASS_CW, VR_DROPPER_LINEAR_MASS,
-    VR_STEADY_ARM_MASS, VR_STEADY_ARM_STIFFNESS, VR_MESSENGER_SUPPORT,
-    VR_MESSENGER_SUPPORT_STIFFNESS, VR_RAYLEIGH_ALPHA, VR_RAYLEIGH_BETA, VR_GRAVITY,
-    VR_CW_TENSION, VR_CW_LINEAR_MASS, VR_CW_EI, VR_MW_TENSION, VR_MW_LINEAR_MASS, VR_MW_EI,
+    PC_CATENARY_PARAMETER_ENUM,              /* catenary_fmu_params.h */
     VR_ANALYSIS_START, VR_ANALYSIS_END, VR_SPAN_LENGTH_EFF, VR_N_SPANS_EFF, VR_PRESAG_EFF,
     VR_DROPPER_LEN_1, VR_DROPPER_LEN_LAST = VR_DROPPER_LEN_1 + N_DROPPER_PARAMS - 1,
 #if N_CONTACTS >= 2
@@ -92,8 +89,6 @@ static const int CONTACT_OUTPUTS[N_CONTACTS][4] = {
                         NULL, NULL}
 #define CINT(n, d) {n, PCFMU_INTEGER, PCFMU_CALCULATED, "", d, 0.0, NULL, -HUGE_VAL, HUGE_VAL, \
                     NULL, NULL}
-#define DROP(i, st) PREAL("dropper_position_" #i, "m", st, "Position of dropper " #i " from its " \
-                          "span's first support (used if i <= n_droppers) [CODE]")
 #define DLEN(i) CREAL("dropper_length_" #i, "m", "Unstretched length of dropper " #i " of the " \
                       "span starting at analysis_section_start, from the shape-finding (0 if i > " \
                       "n_droppers; the spans of the analysis section agree, the end spans differ)")
@@ -130,62 +125,7 @@ static const pcfmu_var VARS[N_VARS] = {
                          "support of the analysis section (support 6 at 360 m for 10 spans)"),
     [VR_UPLIFT_MAX] = OUTP("uplift_max_analysis", "m", INIT_ALL, "Largest of the three "
                            "steady-arm uplifts of the analysis section at this instant"),
-    [VR_CONFIG_FILE] = PSTR("config_file", "", "Not read by the native FMU (must be empty): "
-                            "every data-file value is a parameter of its own"),
-    [VR_N_SPANS] = PINT("n_spans", 10, 1, 10000, "Number of spans [SEED]"),
-    [VR_K_CONTACT] = PREAL("k_contact", "N/m", 5.0e4, "Penalty contact stiffness [CODE]"),
-    [VR_FORMULATION] = PSTR("formulation", "linear", "'linear' (constant tension, small slopes; "
-                            "the co-rotational formulation is the FMU catenary_corotational)"),
-    [VR_DT_INTERNAL] = PREAL("dt_internal", "s", 0.0, "Largest internal time step; a longer "
-                             "communication step is split, inputs interpolated linearly (0: one "
-                             "step per communication step) [NUM]"),
-    [VR_ELEMENT_LENGTH] = PREAL("element_length", "m", 0.5, "Target beam element length (nodes "
-                                "also at every dropper and support) [NUM]"),
-    [VR_SPAN_LENGTH] = PREAL("span_length", "m", 60.0, "Span length [SEED]"),
-    [VR_ENCUMBRANCE] = PREAL("encumbrance", "m", 1.2, "System height at the supports (messenger "
-                             "above contact wire) [SEED]"),
-    [VR_STAGGER] = PREAL("stagger", "m", 0.2, "Stagger: +/- alternating at successive supports, "
-                         "linear in between [SEED]"),
-    [VR_CW_HEIGHT] = PREAL("contact_wire_height", "m", 5.3, "Contact-wire height at the "
-                           "supports above top of rail [TYP]"),
-    [VR_PRESAG] = PREAL("presag", "m", 0.0, "Mid-span pre-sag of the contact wire, parabolic "
-                        "over each span [INF]"),
-    [VR_N_DROPPERS] = PINT("n_droppers", 9, 1, N_DROPPER_PARAMS, "Number of droppers per span "
-                           "(dropper_position_1..n_droppers) [SEED]"),
-    DROP(1, 5.0), DROP(2, 10.5), DROP(3, 17.0), DROP(4, 23.5), DROP(5, 30.0), DROP(6, 36.5),
-    DROP(7, 43.0), DROP(8, 49.5), DROP(9, 55.0), DROP(10, 0.0), DROP(11, 0.0), DROP(12, 0.0),
-    DROP(13, 0.0), DROP(14, 0.0), DROP(15, 0.0), DROP(16, 0.0),
-    [VR_DROPPER_STIFFNESS] = PREAL("dropper_stiffness", "N/m", 1.0e5, "Dropper stiffness in "
-                                   "tension; zero in compression [CODE]"),
-    [VR_CLAMP_MASS_MW] = PREAL("dropper_clamp_mass_messenger", "kg", 0.0, "Dropper clamp mass "
-                               "on the messenger [INF]"),
-    [VR_CLAMP_MASS_CW] = PREAL("dropper_clamp_mass_contact", "kg", 0.0, "Dropper clamp mass on "
-                               "the contact wire [INF]"),
-    [VR_DROPPER_LINEAR_MASS] = PREAL("dropper_linear_mass", "kg/m", 0.0, "Dropper linear mass "
-                                     "[INF]"),
-    [VR_STEADY_ARM_MASS] = PREAL("steady_arm_mass", "kg", 1.0, "Steady-arm mass [TYP]"),
-    [VR_STEADY_ARM_STIFFNESS] = PREAL("steady_arm_stiffness", "N/m", 300.0, "Steady-arm "
-                                      "vertical stiffness [CODE]"),
-    [VR_MESSENGER_SUPPORT] = PSTR("messenger_support", "rigid", "Messenger at the supports: "
-                                  "'rigid' (fixed to the poles) [SEED] or 'spring'"),
-    [VR_MESSENGER_SUPPORT_STIFFNESS] = PREAL("messenger_support_stiffness", "N/m", 5.0e4,
-                                             "Messenger support stiffness (messenger_support = "
-                                             "'spring') [CODE]"),
-    [VR_RAYLEIGH_ALPHA] = PREAL("rayleigh_alpha", "1/s", 0.0125, "Rayleigh damping C = alpha M "
-                                "+ beta K: alpha [TYP]"),
-    [VR_RAYLEIGH_BETA] = PREAL("rayleigh_beta", "s", 1.0e-4, "Rayleigh damping: beta [TYP]"),
-    [VR_GRAVITY] = PREAL("gravity", "m/s2", 9.81, "Gravitational acceleration [TYP]"),
-    [VR_CW_TENSION] = PREAL("contact_wire_tension", "N", 20000.0, "Contact-wire tension [SEED]"),
-    [VR_CW_LINEAR_MASS] = PREAL("contact_wire_linear_mass", "kg/m", 1.35, "Contact-wire linear "
-                                "mass [CODE]"),
-    [VR_CW_EI] = PREAL("contact_wire_bending_stiffness", "N.m2", 195.0, "Contact-wire bending "
-                       "stiffness EI [CODE]"),
-    [VR_MW_TENSION] = PREAL("messenger_wire_tension", "N", 16000.0, "Messenger-wire tension "
-                            "[SEED]"),
-    [VR_MW_LINEAR_MASS] = PREAL("messenger_wire_linear_mass", "kg/m", 1.07, "Messenger-wire "
-                                "linear mass [CODE]"),
-    [VR_MW_EI] = PREAL("messenger_wire_bending_stiffness", "N.m2", 131.7, "Messenger-wire "
-                       "bending stiffness EI [CODE]"),
+    PC_CATENARY_PARAMETER_VARS,              /* catenary_fmu_params.h: the parameters */
     [VR_ANALYSIS_START] = CREAL("analysis_section_start", "m", "Start of the analysis section: "
                                 "first of the three monitored supports (240 m for 10 spans)"),
     [VR_ANALYSIS_END] = CREAL("analysis_section_end", "m", "End of the analysis section: last "
@@ -221,27 +161,7 @@ static const pcfmu_var VARS[N_VARS] = {
 };
 
 /* core parameter key (in its messages) -> FMU parameter, so that errors name the variable */
-static const char *const KEY_TO_PARAM[][2] = {
-    {"n_spans", "n_spans"}, {"span_length_m", "span_length"}, {"encumbrance_m", "encumbrance"},
-    {"stagger_m", "stagger"}, {"contact_wire_height_m", "contact_wire_height"},
-    {"presag_m", "presag"}, {"dropper_positions_m", "dropper_position_i / n_droppers"},
-    {"dropper_stiffness_tension_N_per_m", "dropper_stiffness"},
-    {"dropper_clamp_mass_messenger_kg", "dropper_clamp_mass_messenger"},
-    {"dropper_clamp_mass_contact_kg", "dropper_clamp_mass_contact"},
-    {"dropper_linear_mass_kg_per_m", "dropper_linear_mass"},
-    {"steady_arm_mass_kg", "steady_arm_mass"},
-    {"steady_arm_vertical_stiffness_N_per_m", "steady_arm_stiffness"},
-    {"messenger_support_stiffness_N_per_m", "messenger_support_stiffness"},
-    {"contact_stiffness_N_per_m", "k_contact"}, {"rayleigh_alpha_per_s", "rayleigh_alpha"},
-    {"rayleigh_beta_s", "rayleigh_beta"}, {"gravity_m_per_s2", "gravity"},
-    {"contact_wire.tension_N", "contact_wire_tension"},
-    {"contact_wire.linear_mass_kg_per_m", "contact_wire_linear_mass"},
-    {"contact_wire.bending_stiffness_Nm2", "contact_wire_bending_stiffness"},
-    {"messenger_wire.tension_N", "messenger_wire_tension"},
-    {"messenger_wire.linear_mass_kg_per_m", "messenger_wire_linear_mass"},
-    {"messenger_wire.bending_stiffness_Nm2", "messenger_wire_bending_stiffness"},
-    {"element_length_m", "element_length"}, {"time_step_s", "dt_internal"},
-};
+static const char *const KEY_TO_PARAM[][2] = {PC_CATENARY_KEY_TO_PARAM};
 
 typedef struct {
     pc_catenary *core;
@@ -285,14 +205,14 @@ static void log_core_error(const pcfmu_instance *fi, const char *what, const cha
 static int check_parameters(const pcfmu_instance *fi)
 {
     static const int positive[] = {VR_K_CONTACT, VR_ELEMENT_LENGTH, VR_SPAN_LENGTH,
-                                   VR_ENCUMBRANCE, VR_DROPPER_STIFFNESS, VR_CW_TENSION,
-                                   VR_CW_LINEAR_MASS, VR_MW_TENSION, VR_MW_LINEAR_MASS,
+                                   VR_ENCUMBRANCE, VR_DROPPER_STIFFNESS, VR_CONTACT_WIRE_TENSION,
+                                   VR_CONTACT_WIRE_LINEAR_MASS, VR_MESSENGER_WIRE_TENSION, VR_MESSENGER_WIRE_LINEAR_MASS,
                                    VR_MESSENGER_SUPPORT_STIFFNESS};
-    static const int nonnegative[] = {VR_DT_INTERNAL, VR_STAGGER, VR_CLAMP_MASS_MW,
-                                      VR_CLAMP_MASS_CW, VR_DROPPER_LINEAR_MASS,
+    static const int nonnegative[] = {VR_DT_INTERNAL, VR_STAGGER, VR_DROPPER_CLAMP_MASS_MESSENGER,
+                                      VR_DROPPER_CLAMP_MASS_CONTACT, VR_DROPPER_LINEAR_MASS,
                                       VR_STEADY_ARM_MASS, VR_STEADY_ARM_STIFFNESS,
-                                      VR_RAYLEIGH_ALPHA, VR_RAYLEIGH_BETA, VR_GRAVITY, VR_CW_EI,
-                                      VR_MW_EI};
+                                      VR_RAYLEIGH_ALPHA, VR_RAYLEIGH_BETA, VR_GRAVITY, VR_CONTACT_WIRE_BENDING_STIFFNESS,
+                                      VR_MESSENGER_WIRE_BENDING_STIFFNESS};
     const double *r = fi->r;
     for (size_t k = 0; k < sizeof positive / sizeof positive[0]; ++k)
         if (!(r[positive[k]] > 0.0)) {
@@ -310,17 +230,18 @@ static int check_parameters(const pcfmu_instance *fi)
         }
     const int nd = fi->iv[VR_N_DROPPERS];
     for (int i = 0; i < nd; ++i) {
-        double x = r[VR_DROPPER_POS_1 + i];
+        double x = r[VR_DROPPER_POSITION_1 + i];
         if (!(x > 0.0 && x < r[VR_SPAN_LENGTH])) {
             pcfmu_log(fi, PCFMU_LOG_ERROR, FMU_TAG ": parameter "
                       "'dropper_position_%d' = %g m is outside its span (0, %g) m (span_length)",
                       fi->name, i + 1, x, r[VR_SPAN_LENGTH]);
             return 0;
         }
-        if (i > 0 && !(x > r[VR_DROPPER_POS_1 + i - 1])) {
+        if (i > 0 && !(x > r[VR_DROPPER_POSITION_1 + i - 1])) {
             pcfmu_log(fi, PCFMU_LOG_ERROR, FMU_TAG ": parameter "
                       "'dropper_position_%d' = %g m must be beyond dropper_position_%d = %g m "
-                      "(strictly increasing)", fi->name, i + 1, x, i, r[VR_DROPPER_POS_1 + i - 1]);
+                      "(strictly increasing)", fi->name, i + 1, x, i,
+                      r[VR_DROPPER_POSITION_1 + i - 1]);
             return 0;
         }
     }
@@ -358,14 +279,14 @@ static void *create(pcfmu_instance *fi)
     p.span_length = r[VR_SPAN_LENGTH];
     p.encumbrance = r[VR_ENCUMBRANCE];
     p.stagger = r[VR_STAGGER];
-    p.contact_wire_height = r[VR_CW_HEIGHT];
+    p.contact_wire_height = r[VR_CONTACT_WIRE_HEIGHT];
     p.presag = r[VR_PRESAG];
     p.n_droppers_per_span = fi->iv[VR_N_DROPPERS];
     for (int i = 0; i < p.n_droppers_per_span; ++i)
-        p.dropper_positions[i] = r[VR_DROPPER_POS_1 + i];
+        p.dropper_positions[i] = r[VR_DROPPER_POSITION_1 + i];
     p.dropper_stiffness = r[VR_DROPPER_STIFFNESS];
-    p.dropper_clamp_mass_messenger = r[VR_CLAMP_MASS_MW];
-    p.dropper_clamp_mass_contact = r[VR_CLAMP_MASS_CW];
+    p.dropper_clamp_mass_messenger = r[VR_DROPPER_CLAMP_MASS_MESSENGER];
+    p.dropper_clamp_mass_contact = r[VR_DROPPER_CLAMP_MASS_CONTACT];
     p.dropper_linear_mass = r[VR_DROPPER_LINEAR_MASS];
     p.steady_arm_mass = r[VR_STEADY_ARM_MASS];
     p.steady_arm_stiffness = r[VR_STEADY_ARM_STIFFNESS];
@@ -375,12 +296,12 @@ static void *create(pcfmu_instance *fi)
     p.rayleigh_alpha = r[VR_RAYLEIGH_ALPHA];
     p.rayleigh_beta = r[VR_RAYLEIGH_BETA];
     p.gravity = r[VR_GRAVITY];
-    p.cw_tension = r[VR_CW_TENSION];
-    p.cw_linear_mass = r[VR_CW_LINEAR_MASS];
-    p.cw_bending_stiffness = r[VR_CW_EI];
-    p.mw_tension = r[VR_MW_TENSION];
-    p.mw_linear_mass = r[VR_MW_LINEAR_MASS];
-    p.mw_bending_stiffness = r[VR_MW_EI];
+    p.cw_tension = r[VR_CONTACT_WIRE_TENSION];
+    p.cw_linear_mass = r[VR_CONTACT_WIRE_LINEAR_MASS];
+    p.cw_bending_stiffness = r[VR_CONTACT_WIRE_BENDING_STIFFNESS];
+    p.mw_tension = r[VR_MESSENGER_WIRE_TENSION];
+    p.mw_linear_mass = r[VR_MESSENGER_WIRE_LINEAR_MASS];
+    p.mw_bending_stiffness = r[VR_MESSENGER_WIRE_BENDING_STIFFNESS];
     p.element_length = r[VR_ELEMENT_LENGTH];
     p.time_step = r[VR_DT_INTERNAL];
     model *m = pcfmu_calloc(fi, 1, sizeof *m);
