@@ -18,7 +18,6 @@ either: the co-rotational FMU (Python inside) carries this file.
 """
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -155,7 +154,7 @@ def data_file_overrides(params, defaults: dict | None = None) -> dict:
     for p in PARAMETERS:
         value = params.get(p.name, defaults[p.name])
         value = _checked(p, value)
-        if value == defaults[p.name] and not (isinstance(value, float) and math.isnan(value)):
+        if value == defaults[p.name]:
             continue
         if p.key == DROPPER_KEY:
             droppers_changed = True

@@ -19,7 +19,8 @@ targets (``native_build.PLATFORMS``, ``native_build.compile_zig``):
 Every binary is checked after linking: it exports every function of FMI3_CS_FUNCTIONS (ELF
 dynamic symbols, PE export table, Mach-O symbol table, read by native_build's readers). Without
 the ziglang package only ``x86_64-linux`` is built (gcc or $CC, the build machine's glibc). The
-Windows and macOS binaries are checked statically, never run here. The modelDescription.xml is the FMI 2.0 one, read from the same variable table and
+Windows and macOS binaries are checked statically, never run here. The modelDescription.xml
+is the FMI 2.0 one, read from the same variable table and
 written as FMI 3.0: Real -> Float64, Integer -> Int32, Boolean, String (start values as FMI 3.0
 writes them), the independent variable ``time`` (value reference = number of table variables),
 ModelStructure by value reference.
@@ -105,14 +106,15 @@ def instantiation_token(fmu: nb.NativeFmu) -> str:
 
 
 def compile_fmi3(fmu: nb.NativeFmu, out: Path, token: str, cc: str | None = None) -> Path:
-    """The library for this machine: $CC, else gcc, else zig's clang (package ziglang)."""
+    """The library for this machine (the build reads its table): $CC, else gcc, else zig's
+    clang (package ziglang)."""
     import shutil
     cc = cc or os.environ.get("CC")
     compiler = [cc] if cc else ["gcc"] if shutil.which("gcc") else \
         [*nb.zig_command(), "cc"] if nb.zig_command() else ["gcc"]
     cc = " ".join(compiler[-2:])
     includes = fmu.includes() + [FMI3_HEADERS]
-    cmd = [*compiler, *nb.COMMON_FLAGS, "-fPIC", "-shared", *nb._defines(token),
+    cmd = [*compiler, *nb.COMMON_FLAGS, "-fPIC", "-shared", *nb._defines(token, fmu),
            *[f"-I{d}" for d in includes], "-o", str(out), *[str(s) for s in _fmi3(fmu).sources()],
            "-lm"]
     nb._run(cmd, f"native FMU {fmu.name} (FMI 3.0, host, {cc})")
@@ -241,7 +243,9 @@ def _token_and_platforms(fmu: Path) -> tuple[str | None, set[str]]:
 
 
 def build_fmi3_fmu(name: str, out_dir: str | Path) -> Path:
-    """``out_dir/<name>_fmi3.fmu``: the native FMU ``name`` as FMI 3.0, for this machine."""
+    """``out_dir/<name>_fmi3.fmu``: the native FMU ``name`` as FMI 3.0, with the binaries of
+    every FMI3_PLATFORMS tuple (zig), else of this machine; kept if already built from these
+    very sources with those platforms."""
     if name not in nb.NATIVE_FMUS:
         raise nb.NativeBuildError(f"no native FMU '{name}' (known: "
                                   f"{', '.join(sorted(nb.NATIVE_FMUS))})")

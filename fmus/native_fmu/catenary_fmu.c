@@ -12,16 +12,17 @@
  * first contact keeps today's port names and whose second one has the same ports suffixed `_2`,
  * appended after every other variable (value references are append-only).
  *
- * Parameters: every value of the [catenary] section of models/catenary_fe/data/en50318_2002.toml
- * with its EN 50318:2002 default, from the one parameter table of the catenary
- * (fmus/catenary_parameters.py, which the in-process cores use too) through the generated
- * catenary_fmu_params.h (their enum block, their variables, KEY_TO_PARAM); the dropper
- * positions are n_droppers plus the fixed set dropper_position_1..16 (the first n_droppers are used, strictly increasing, inside (0,
- * span_length)). Today's parameter names (config_file, n_spans, k_contact, formulation,
- * dt_internal, element_length) come first and keep their meaning; config_file must be empty
- * (no data file is read) and formulation 'linear' (the co-rotational formulation is the FMU
- * catenary_corotational). Calculated parameters (after initialization): the analysis section,
- * the span geometry and the shape-finding result (pre-sag, dropper lengths of one span).
+ * Parameters: every value of the [catenary] section of
+ * models/catenary_fe/data/en50318_2002.toml with its EN 50318:2002 default, from the one
+ * parameter table of the catenary (fmus/catenary_parameters.py, which the in-process cores use
+ * too) through the generated catenary_fmu_params.h (their enum block, their variables,
+ * KEY_TO_PARAM); the dropper positions are n_droppers plus the fixed set dropper_position_1..16
+ * (the first n_droppers are used, strictly increasing, inside (0, span_length)). Today's
+ * parameter names (config_file, n_spans, k_contact, formulation, dt_internal, element_length)
+ * come first and keep their meaning; config_file must be empty (no data file is read) and
+ * formulation 'linear' (the co-rotational formulation is the FMU catenary_corotational).
+ * Calculated parameters (after initialization): the analysis section, the span geometry and the
+ * shape-finding result (pre-sag, dropper lengths of one span).
  */
 #include <math.h>
 #include <stdio.h>
@@ -206,12 +207,14 @@ static int check_parameters(const pcfmu_instance *fi)
 {
     static const int positive[] = {VR_K_CONTACT, VR_ELEMENT_LENGTH, VR_SPAN_LENGTH,
                                    VR_ENCUMBRANCE, VR_DROPPER_STIFFNESS, VR_CONTACT_WIRE_TENSION,
-                                   VR_CONTACT_WIRE_LINEAR_MASS, VR_MESSENGER_WIRE_TENSION, VR_MESSENGER_WIRE_LINEAR_MASS,
+                                   VR_CONTACT_WIRE_LINEAR_MASS, VR_MESSENGER_WIRE_TENSION,
+                                   VR_MESSENGER_WIRE_LINEAR_MASS,
                                    VR_MESSENGER_SUPPORT_STIFFNESS};
     static const int nonnegative[] = {VR_DT_INTERNAL, VR_STAGGER, VR_DROPPER_CLAMP_MASS_MESSENGER,
                                       VR_DROPPER_CLAMP_MASS_CONTACT, VR_DROPPER_LINEAR_MASS,
                                       VR_STEADY_ARM_MASS, VR_STEADY_ARM_STIFFNESS,
-                                      VR_RAYLEIGH_ALPHA, VR_RAYLEIGH_BETA, VR_GRAVITY, VR_CONTACT_WIRE_BENDING_STIFFNESS,
+                                      VR_RAYLEIGH_ALPHA, VR_RAYLEIGH_BETA, VR_GRAVITY,
+                                      VR_CONTACT_WIRE_BENDING_STIFFNESS,
                                       VR_MESSENGER_WIRE_BENDING_STIFFNESS};
     const double *r = fi->r;
     for (size_t k = 0; k < sizeof positive / sizeof positive[0]; ++k)

@@ -62,7 +62,8 @@ def test_every_parameter_maps_to_a_data_file_key_of_the_default_file():
             yield from leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [(prefix + k, v)]
     data = dict(leaves(tomllib.loads(DEFAULT_FILE.read_text())["catenary"]))
     keys = {p.key for p in table.PARAMETERS if p.key}
-    assert set(data) - keys == {"contact_wire.axial_stiffness_N", "messenger_wire.axial_stiffness_N"}
+    assert set(data) - keys == {"contact_wire.axial_stiffness_N",
+                                "messenger_wire.axial_stiffness_N"}
     assert keys <= set(data)
     for p in table.PARAMETERS:
         if p.key and p.key != table.DROPPER_KEY:
