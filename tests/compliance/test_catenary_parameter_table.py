@@ -139,3 +139,46 @@ def test_bad_value_in_process_names_the_parameter():
     with pytest.raises(ValueError, match="'n_spans' = 0 is outside"):
         catenary.make_core(sibling_loader("fmus"), {**params, "n_spans": 0}, Path("."))
     assert not math.isnan(table.BY_NAME["presag"].default)
+
+
+def test_corotational_fmu_declares_the_table_and_uses_it(tmp_path):
+    """The pythonfmu FMU `catenary_corotational` (Python inside, no compiler needed) carries the
+    table: its modelDescription declares the native FMU's parameters (formulation defaulting to
+    'corotational'), and a non-default span length reaches its core."""
+    from fmpy import extract, read_model_description
+    from fmpy.simulation import instantiate_fmu
+    from fmus.build import build_fmu
+    path = build_fmu("catenary_corotational", tmp_path)
+    md = read_model_description(str(path))
+    declared = [(v.name, v.type, v.unit or "", v.description) for v in md.modelVariables
+                if v.causality == "parameter"]
+    assert declared == [(p.name, p.kind, p.unit, p.description) for p in table.PARAMETERS]
+    start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    assert start["formulation"] == "corotational" and float(start["span_length"]) == 60.0
+    from fmus.slave_base import default_parameters, sibling_loader
+    inputs = {"x_pantograph": 100.0, "F_static": 120.0, "z_head": 0.0, "y_head": 0.0,
+              "v_head": 0.0}
+    given = {"n_spans": 4, "span_length": 58.0}
+    core = catenary_corotational.make_core(
+        sibling_loader("fmus"), {**default_parameters(catenary_corotational.SPEC), **given},
+        Path("."))
+    ref = core.initialize(0.0, inputs)
+    assert core.calculated_parameters()["span_length_effective"] == 58.0
+    fmu = instantiate_fmu(extract(str(path)), md)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.setInteger([vr["n_spans"]], [4])
+        fmu.setReal([vr["span_length"]], [58.0])
+        fmu.enterInitializationMode()
+        fmu.setReal([vr["x_pantograph"], vr["F_static"]], [100.0, 120.0])
+        got = fmu.getReal([vr["z_head_eq"], vr["z_wire"]])
+        fmu.exitInitializationMode()
+        assert got == [ref["z_head_eq"], ref["z_wire"]]
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
+    default = catenary_corotational.make_core(
+        sibling_loader("fmus"), {**default_parameters(catenary_corotational.SPEC), "n_spans": 4},
+        Path("."))
+    assert default.initialize(0.0, inputs)["z_wire"] != ref["z_wire"]     # 58 m is not 60 m
