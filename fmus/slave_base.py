@@ -291,7 +291,12 @@ def slave_class(spec: FmuSpec, make_core: Callable, load: Callable[[str], Any],
                 if entry is None:
                     raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
                 name, causality = entry
-                out.append(self._output(name) if causality == "output" else float(values[name]))
+                if causality == "output":
+                    out.append(self._output(name))
+                elif causality == "calculatedParameter":
+                    out.append(float(self._guard(self._rt.calculated, name)))
+                else:
+                    out.append(float(values[name]))
             return out
 
         def set_real(self, vrs, vals):

@@ -175,6 +175,11 @@ def test_corotational_fmu_declares_the_table_and_uses_it(tmp_path):
         got = fmu.getReal([vr["z_head_eq"], vr["z_wire"]])
         fmu.exitInitializationMode()
         assert got == [ref["z_head_eq"], ref["z_wire"]]
+        # the calculated parameters, readable after initialization (they were a fatal error)
+        calc = core.calculated_parameters()
+        reals = ["analysis_section_start", "analysis_section_end", "span_length_effective"]
+        assert fmu.getReal([vr[n] for n in reals]) == [calc[n] for n in reals]
+        assert fmu.getInteger([vr["n_spans_effective"]]) == [calc["n_spans_effective"]] == [4]
     finally:
         fmu.terminate()
         fmu.freeInstance()
