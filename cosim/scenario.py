@@ -160,11 +160,8 @@ def _check_jacobian(algorithm: Algorithm, comps, path: Path) -> None:
         if n not in names:
             raise ScenarioError(f"{path}: 'algorithm.jacobian.end_value' names unknown "
                                 f"component '{n}'{did_you_mean(n, names)}")
-    if jac.enabled or newton:
-        multi = [c.name for c in comps if c.step_multiple > 1]
-        if multi:
-            raise ScenarioError(f"{path}: the interface-Jacobian coupling cannot serve "
-                                f"multi-rate components (step_multiple > 1: {', '.join(multi)})")
+    # (multi-rate components outside the coupling loop are fine; one inside it is refused by
+    # cosim.interface_jacobian, which knows the loop)
 
 
 def _power_bonds(entries, names, path: Path) -> tuple[PowerBond, ...]:

@@ -37,7 +37,6 @@ def test_defaults_are_off_and_the_keys_load():
     ({"algorithm.iteration.update": "newtonian"}, "'algorithm.iteration.update'.*newton"),
     ({**ON, "algorithm.iteration.enabled": True},
      "iteration is then a Newton one.*update' = \"newton\""),
-    ({**ON, "components.mass.step_multiple": 2}, "multi-rate.*mass"),
 ])
 def test_bad_settings_are_named(overrides, message):
     with pytest.raises(ScenarioError, match=message):
@@ -72,6 +71,22 @@ def test_the_loop_is_the_strongly_connected_part_of_the_connection_graph():
     ij = Execution(system2, [], slaves=slaves2, build_missing=False).controller.ij
     assert sorted(plan.producer(j) for j in ij.loop) == ["b.y", "c.y"]
     assert ij.slaves == [1, 2]
+
+
+def test_multi_rate_is_refused_in_the_loop_and_served_outside_it():
+    """a -> b <-> c: a multi-rate a (outside the loop) runs; a multi-rate b is named."""
+    scripts = {"a": Script(), "b": Script(inputs=("u", "w")), "c": Script(inputs=("u",))}
+    links = [("a.y", "b.u"), ("c.y", "b.w"), ("b.y", "c.u")]
+    system, slaves = system_of(scripts, links, multiples={"a": 2},
+                               jacobian=Jacobian(enabled=True, source="fd"))
+    stats = Execution(system, [], slaves=slaves, build_missing=False).run()
+    assert stats.steps == 20 and stats.jacobian["redo_steps"] == 2 * 20   # b and c, not a
+    system, slaves = system_of(scripts, links, multiples={"b": 2},
+                               jacobian=Jacobian(enabled=True, source="fd"))
+    with pytest.raises(ScenarioError, match="component 'b' is multi-rate"):
+        Execution(system, [], slaves=slaves, build_missing=False)
+    assert load_scenario(DEMO, {**ON, "components.mass.step_multiple": 2})   # loads; the run
+    # refuses it (the loop is known once the FMUs' variables are)
 
 
 def test_a_system_without_a_loop_is_refused():

@@ -87,3 +87,15 @@ def test_in_process_cores_step_jacobian_gives_the_fd_trajectory():
     assert st.jacobian["sources"] == {"pantograph": "core", "catenary": "core"}
     F = r_fd["catenary.F_contact"]
     assert np.max(np.abs(r_core["catenary.F_contact"] - F)) < 1e-6 * np.max(np.abs(F))
+
+
+@pytest.mark.slow
+def test_a_multi_rate_component_outside_the_loop_changes_nothing(fd_run):
+    """The vehicle (perfect track: x = x0 + v t, z_base constant) feeds the loop from outside
+    it; stepped every 10th step with its outputs interpolated, the loop sees the same inputs to
+    round-off, so the coupled run is the single-rate one."""
+    F, z, _ = fd_run
+    F_m, z_m, stats = run({**LI_FD, "components.vehicle.step_multiple": 10})
+    assert stats.steps == len(F) - 1
+    assert np.max(np.abs(F_m - F)) < 1e-6 * np.max(np.abs(F))
+    assert np.max(np.abs(z_m - z)) < 1e-9   # [m]
