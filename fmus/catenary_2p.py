@@ -30,5 +30,5 @@ def make_core(load, params, resources):
     """MultiContactCatenary (two contact points) from the data file with the non-default
     parameters as overrides (those of fmus/catenary.py)."""
     multi = load("catenary_fe.multi")
-    return multi.MultiContactCatenary.from_file(2, params["config_file"] or None,
-                                                data_file_overrides(params))
+    return from_file(lambda ov: multi.MultiContactCatenary.from_file(
+        2, params["config_file"] or None, ov), params)
