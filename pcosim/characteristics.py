@@ -67,17 +67,24 @@ def cache_key(kind: str, comp, options: dict) -> str | None:
 def _cached(kind: str, comp, options: dict, compute) -> dict:
     """``compute()``'s result from the cache if its key is there, else computed and stored."""
     key, folder = cache_key(kind, comp, options), cache_dir()
-    if key is None or folder is None:
+    if folder is None:
         return compute()
-    path = folder / f"{kind}_{key[:40]}.npz"
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            if str(z["__key__"]) == key:
-                return {k: (float(z[k]) if z[k].ndim == 0 else z[k].copy())
-                        for k in z.files if k != "__key__"}
-    except (OSError, ValueError, KeyError, EOFError):
-        pass   # not cached yet, or damaged: computed again below
-    result = compute()
+    if key is None:   # an in-process core, or an FMU the measurement itself builds first
+        result = compute()
+        key = cache_key(kind, comp, options)
+        if key is None:
+            return result
+        path = folder / f"{kind}_{key[:40]}.npz"
+    else:
+        path = folder / f"{kind}_{key[:40]}.npz"
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if str(z["__key__"]) == key:
+                    return {k: (float(z[k]) if z[k].ndim == 0 else z[k].copy())
+                            for k in z.files if k != "__key__"}
+        except (OSError, ValueError, KeyError, EOFError):
+            pass   # not cached yet, or damaged: computed again below
+        result = compute()
     try:
         folder.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
