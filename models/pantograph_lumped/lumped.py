@@ -205,9 +205,9 @@ class LumpedPantographModel:
         if kind == "restored":
             raise InputError("lumped pantograph: step Jacobian: no step since the state was set "
                              "(it belongs to a step; do one first)")
-        col = {"F_contact": 0, "z_base": 1, "phi_base": 2, "y_base": 3, "F_aero_z": 4,
-               "F_em_z": 5, "z_head_eq": 6}
-        Jx = np.zeros((2, 7))                               # rows: z_head, v_head
+        from .native_core import INPUT_FIELDS, JACOBIAN_OUTPUTS, jacobian_entries
+        col = {n: i for i, n in enumerate(INPUT_FIELDS)}
+        Jx = np.zeros((2, len(INPUT_FIELDS)))               # rows: z_head, v_head
         if kind == "step":
             _, Gf, _, Gs = self._discrete(dt)
             for r, i in ((0, 0), (1, self.n)):
@@ -220,20 +220,9 @@ class LumpedPantographModel:
         Jy[col["z_base"]] += math.sin(phi)
         Jy[col["phi_base"]] = -h * math.cos(phi)
         Jy[col["y_base"]] = 1.0
-        rows = {"z_head": Jx[0], "v_head": Jx[1], "y_head": Jy, "F_static": np.zeros(7)}
-        from ..common.pantograph import COMPONENTS
-        unread = {"F_em_x", "F_em_y"} | {f"F_aero_{a}_{c}" for a in "xyz" for c in COMPONENTS}
-        out = np.zeros((len(outputs), len(inputs)))
-        for a, name in enumerate(outputs):
-            if name not in rows:
-                raise InputError(f"lumped pantograph: '{name}' is not an output (outputs: "
-                                 f"{', '.join(rows)})")
-            for b, inp in enumerate(inputs):
-                if inp in col:
-                    out[a, b] = rows[name][col[inp]]
-                elif inp not in unread:
-                    raise InputError(f"lumped pantograph: '{inp}' is not a continuous input")
-        return out
+        rows = {"z_head": Jx[0], "v_head": Jx[1], "y_head": Jy}
+        J = np.array([rows.get(n, np.zeros(len(INPUT_FIELDS))) for n in JACOBIAN_OUTPUTS])
+        return jacobian_entries(J, outputs, inputs)
 
     # -- analysis ------------------------------------------------------------------------------
     def natural_frequencies(self) -> np.ndarray:
