@@ -25,7 +25,7 @@ import numpy as np
 
 from cosim.errors import ScenarioError
 
-from .quality import FIGURES, quality_figures
+from .quality import FIGURE_LABELS, FIGURES, quality_figures
 
 ENTRY_KEYS = {"name", "position", "force", "head", "wire"}
 
@@ -85,17 +85,10 @@ def figures_per_pantograph(data: dict, entries: list[dict], section: tuple[float
     return out
 
 
-LABELS = {
-    "mean_contact_force_N": "mean contact force F_m [N]",
-    "std_contact_force_N": "standard deviation σ [N]",
-    "statistical_max_N": "statistical maximum F_m + 3σ [N]",
-    "statistical_min_N": "statistical minimum F_m − 3σ [N]",
-    "actual_max_N": "actual maximum [N]",
-    "actual_min_N": "actual minimum [N]",
-    "max_uplift_at_support_m": "max. steady-arm uplift while passing (±span/2) [m]",
-    "pantograph_vertical_amplitude_m": "pantograph vertical amplitude [m]",
-    "contact_loss_percent": "contact loss [%]",
-}
+LABELS = {**FIGURE_LABELS,   # the figures of each pantograph: the uplift is taken while it passes
+          "max_uplift_at_support_m": "max. steady-arm uplift while passing (±span/2) [m]",
+          "pantograph_vertical_amplitude_m": "pantograph vertical amplitude [m]",
+          "contact_loss_percent": "contact loss [%]"}
 
 
 def side_by_side_md(per: dict[str, dict[str, float]]) -> str:

@@ -23,6 +23,18 @@ from .en50317 import contact_force_statistics, lowpass  # noqa: F401 (re-exporte
 FIGURES = ("mean_contact_force_N", "std_contact_force_N", "statistical_max_N",
            "statistical_min_N", "actual_max_N", "actual_min_N", "max_uplift_at_support_m",
            "pantograph_vertical_amplitude_m", "contact_loss_percent")
+# the report's name of each figure, with its unit
+FIGURE_LABELS = {
+    "mean_contact_force_N": "mean contact force F_m [N]",
+    "std_contact_force_N": "standard deviation σ [N]",
+    "statistical_max_N": "statistical maximum F_m + 3σ [N]",
+    "statistical_min_N": "statistical minimum F_m − 3σ [N]",
+    "actual_max_N": "actual maximum [N]",
+    "actual_min_N": "actual minimum [N]",
+    "max_uplift_at_support_m": "maximum uplift at the monitored supports [m]",
+    "pantograph_vertical_amplitude_m": "pantograph vertical amplitude (head max − min) [m]",
+    "contact_loss_percent": "contact loss (share of samples with F = 0) [%]",
+}
 
 
 def uniform_step(t: np.ndarray) -> float:

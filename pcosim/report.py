@@ -39,8 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from cosim.errors import ScenarioError, did_you_mean
-from .quality import (FIGURES, en50367_checks, lowpass, quality_figures, resample_uniform,
-                      uniform_step)
+from .quality import (FIGURE_LABELS, FIGURES, en50367_checks, lowpass, quality_figures,
+                      resample_uniform, uniform_step)
 
 REPORT_KEYS = {"kind", "position", "force", "head", "wire", "uplifts", "analysis_section_m",
                "supports_m", "first_support_m", "span_length_m", "n_spans", "cutoff_Hz",
@@ -239,17 +239,6 @@ def _table_md(rows) -> str:
     return "\n".join(lines)
 
 
-FIGURE_LABELS = {
-    "mean_contact_force_N": "mean contact force F_m [N]",
-    "std_contact_force_N": "standard deviation σ [N]",
-    "statistical_max_N": "statistical maximum F_m + 3σ [N]",
-    "statistical_min_N": "statistical minimum F_m − 3σ [N]",
-    "actual_max_N": "actual maximum [N]",
-    "actual_min_N": "actual minimum [N]",
-    "max_uplift_at_support_m": "maximum uplift at the monitored supports [m]",
-    "pantograph_vertical_amplitude_m": "pantograph vertical amplitude (head max − min) [m]",
-    "contact_loss_percent": "contact loss (share of samples with F = 0) [%]",
-}
 DEFINITIONS = ("Statistics over the analysis section on the contact force low-passed at 20 Hz "
                "(4th-order Butterworth, forward-backward, zero phase); contact loss on the "
                "unfiltered force; uplift of the monitored steady arms over the whole run; "
