@@ -106,8 +106,13 @@ struct pc_catenary {
     double *K;             /* K_s of eq. (1): droppers taut, constrained */
     double *M;             /* constrained mass, row band */
     double *Mrow;          /* M in full rows: Mrow[i*(2BW+1) + (j-i+BW)] */
-    double *M6;            /* M's 6 nonzeros per row at the offsets M_OFFSETS[i % 2], rows
-                            * i, i+1 (i even) interleaved: M6[M6_AT(i, k)] */
+    /* M's 6 nonzeros per row at the offsets M_OFFSETS[i % 2], rows i, i+1 (i even) interleaved
+     * (M6_VAL): the distinct row pairs once (mtab, 12 values each: 12 pairs in the EN 50318
+     * line) and each pair's index into them (mcls, one per row pair), so that the step's pass
+     * over M reads 4 bytes per two rows instead of 96 */
+    double *mtab;
+    int *mcls;
+    int n_mcls;
     double *fg, *fpre, *f0, *f0x2, *u0;
     double *length, *tension0, *e0, *target;
     band_factor fK;        /* static factor (all droppers taut) */
@@ -148,7 +153,8 @@ struct pc_catenary {
 /* The nonzeros of row i of M (a wire couples only to itself): offsets j - i for a w DOF
  * (i % 2 == 0) and a theta DOF (i % 2 == 1). */
 extern const int M_OFFSETS[2][6];
-#define M6_AT(i, k) ((size_t)((i) & ~1) * 6 + 2 * (size_t)(k) + (size_t)((i) & 1))
+#define M6_PAIR(c, i) ((c)->mtab + (size_t)(c)->mcls[(i) >> 1] * 12)
+#define M6_VAL(c, i, k) (M6_PAIR(c, i)[2 * (size_t)(k) + (size_t)((i) & 1)])
 
 /* band.c */
 int band_factor_alloc(band_factor *f, int n);

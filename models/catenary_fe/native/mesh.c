@@ -288,6 +288,52 @@ static void assemble_wire(pc_catenary *c, int comp, double EI, double T, double 
     }
 }
 
+/* The distinct row pairs of M's six-nonzero rows m6 (12 values per pair of rows i, i+1, i even)
+ * into c->mtab, and each pair's index into c->mcls: a hash of the values' bits (open
+ * addressing), equal pairs found by memcmp, so each pair keeps its exact values. */
+static int mass_row_pairs(pc_catenary *c, const double *m6)
+{
+    const int np = (c->n + 1) / 2;
+    size_t cap = 16, q;
+    int p, nc = 0, *slot;
+    while (cap < 2 * (size_t)np)
+        cap *= 2;
+    slot = malloc(cap * sizeof(int));
+    c->mtab = malloc((size_t)np * 12 * sizeof(double));
+    c->mcls = malloc((size_t)np * sizeof(int));
+    if (!slot || !c->mtab || !c->mcls) {
+        free(slot);
+        return -1;
+    }
+    for (q = 0; q < cap; ++q)
+        slot[q] = -1;
+    for (p = 0; p < np; ++p) {
+        const double *v = m6 + (size_t)p * 12;
+        unsigned long long hsh = 1469598103934665603ULL, bits;
+        int k;
+        for (k = 0; k < 12; ++k) {
+            memcpy(&bits, v + k, sizeof bits);
+            hsh = (hsh ^ bits) * 1099511628211ULL;
+        }
+        q = (size_t)(hsh ^ (hsh >> 29)) & (cap - 1);
+        while (slot[q] >= 0 && memcmp(c->mtab + (size_t)slot[q] * 12, v, 12 * sizeof(double)))
+            q = (q + 1) & (cap - 1);
+        if (slot[q] < 0) {
+            memcpy(c->mtab + (size_t)nc * 12, v, 12 * sizeof(double));
+            slot[q] = nc++;
+        }
+        c->mcls[p] = slot[q];
+    }
+    free(slot);
+    c->n_mcls = nc;
+    {
+        double *t = realloc(c->mtab, (size_t)(nc > 0 ? nc : 1) * 12 * sizeof(double));
+        if (t)
+            c->mtab = t;
+    }
+    return 0;
+}
+
 #define ALLOC(ptr, count) do { (ptr) = calloc((size_t)(count) > 0 ? (size_t)(count) : 1, \
     sizeof(*(ptr))); if (!(ptr)) goto oom; } while (0)
 
@@ -306,6 +352,7 @@ int cat_build(pc_catenary *c, char *err, size_t es)
     const pc_catenary_params *p = &c->p;
     int n, i, j, k, s, rc, info;
     double *lump = NULL, *ks = NULL, *fgl = NULL, *M0 = NULL, *K0 = NULL, *fw = NULL;
+    double *m6 = NULL;
     double hmin, kref, mref, g = p->gravity;
 
     c->nn = mesh_stations(p, NULL, NULL, NULL, NULL);
@@ -456,7 +503,7 @@ int cat_build(pc_catenary *c, char *err, size_t es)
         c->M[(size_t)i * BS] = mref;
     }
     band_to_rows(n, c->M, c->Mrow);
-    ALLOC(c->M6, (size_t)n * 6);
+    ALLOC(m6, (size_t)(n + 1) * 6);             /* n + 1: the last pair complete if n is odd */
     for (i = 0; i < n; ++i) {                 /* M's nonzeros: each wire couples to itself */
         const double *row = c->Mrow + (size_t)i * (2 * BW + 1);
         double sum = 0.0, kept = 0.0;
@@ -465,7 +512,7 @@ int cat_build(pc_catenary *c, char *err, size_t es)
         for (k = 0; k < 6; ++k) {
             int off = M_OFFSETS[i % 2][k];
             double a = (i + off >= 0 && i + off < n) ? row[BW + off] : 0.0;
-            c->M6[M6_AT(i, k)] = a;
+            m6[(size_t)(i & ~1) * 6 + 2 * (size_t)k + (size_t)(i & 1)] = a;
             kept += fabs(a);
         }
         if (kept != sum) {
@@ -473,6 +520,8 @@ int cat_build(pc_catenary *c, char *err, size_t es)
             goto fail;
         }
     }
+    if (mass_row_pairs(c, m6))
+        goto oom;
     /* f0 = (f_g + f_pre - k_d B e0) * free: the constant right-hand side of eq. (1) */
     for (i = 0; i < n; ++i)
         c->f0[i] = c->fg[i] + c->fpre[i];
@@ -519,6 +568,7 @@ int cat_build(pc_catenary *c, char *err, size_t es)
     free(M0);
     free(K0);
     free(fw);
+    free(m6);
     return 0;
 oom:
     cat_msg(err, es, "out of memory building the catenary (%d DOF)", c->n);
@@ -529,5 +579,6 @@ fail:
     free(M0);
     free(K0);
     free(fw);
+    free(m6);
     return -1;
 }

@@ -173,7 +173,7 @@ static void mass_times(const pc_catenary *c, const double *x, double *y)
         for (k = 0; k < 6; ++k) {
             int jj = i + M_OFFSETS[i % 2][k];
             if (jj >= 0 && jj < c->n)
-                s += c->M6[M6_AT(i, k)] * x[jj];
+                s += M6_VAL(c, i, k) * x[jj];
         }
         y[i] = s;
     }

@@ -195,7 +195,7 @@ void pc_catenary_free(pc_catenary *c)
     band_factor_free(&c->fM);
     {
         void *ptrs[] = {c->x, c->h, c->sup, c->dnode, c->dspan, c->dc, c->dm, c->first_dropper,
-                        c->freedof, c->elem_fixed, c->Ks, c->K, c->M, c->Mrow, c->M6, c->fg, c->fpre,
+                        c->freedof, c->elem_fixed, c->Ks, c->K, c->M, c->Mrow, c->mtab, c->mcls, c->fg, c->fpre,
                         c->f0, c->f0x2, c->u0, c->length, c->tension0, c->e0, c->target,
                         c->Kwork, c->cw, c->u, c->R, c->Mv, c->s, c->slack, c->contact, c->xc,
                         c->F, c->x_last, c->zh_last, c->zh_eq, c->bu, c->bR, c->bMv, c->bs,

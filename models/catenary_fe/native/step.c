@@ -467,44 +467,62 @@ static double mass_row(const pc_catenary *c, int i, const double *x)
     for (k = 0; k < 6; ++k) {
         int j = i + M_OFFSETS[i % 2][k];
         if (j >= 0 && j < c->n)
-            s += c->M6[M6_AT(i, k)] * x[j];
+            s += M6_VAL(c, i, k) * x[j];
     }
     return s;
 }
 
-/* b = r_n (known part of (2)) and the forward sweep du = P^-1 b (band.c, twisted factor). */
-static void known_rhs_forward(const pc_catenary *c, const step_slot *sl, double *b, double *du)
+/* The sparse known forces of r_n (F_k N_k(x_k) and B_S s of the state) added to b at their
+ * rows. Each row's forces are summed first (in ``extra``, zero again afterwards) and added to
+ * b once: the same operations as adding the vector ``extra`` to every row, without the pass. */
+static void add_sparse_forces(pc_catenary *c, double *b)
 {
-    const int n = c->n;
-    const double c4h = sl->c4h, *R = c->R, *Mv = c->Mv, *ex = c->extra;
-    int i;
-    for (i = 0; i < n; ++i)
-        b[i] = (R[i] + c4h * Mv[i]) + ex[i];
-    band_forward_from(&sl->f, b, du);
-}
-
-/* The sparse known forces of r_n (F_k N_k(x_k) and B_S s of the state) into ``extra``
- * (set = 1) or back to zero (set = 0). */
-static void sparse_forces(pc_catenary *c, int set)
-{
-    int i, j, k;
+    double *ex = c->extra;
+    int i, j, k, e, idx[4];
+    double w[4];
     for (k = 0; k < c->m; ++k)
         if (c->F[k] != 0.0) {
-            int e, idx[4];
-            double w[4];
             cat_hermite(c, c->xc[k], &e, idx, w);
             for (i = 0; i < 4; ++i)
-                c->extra[idx[i]] = set ? c->extra[idx[i]] + c->F[k] * w[i] : 0.0;
+                ex[idx[i]] += c->F[k] * w[i];
         }
     for (j = 0; j < c->nd; ++j)
         if (c->slack[j]) {
-            c->extra[c->dm[j]] = set ? c->extra[c->dm[j]] + c->s[j] : 0.0;
-            c->extra[c->dc[j]] = set ? c->extra[c->dc[j]] - c->s[j] : 0.0;
+            ex[c->dm[j]] += c->s[j];
+            ex[c->dc[j]] -= c->s[j];
+        }
+    for (k = 0; k < c->m; ++k)              /* a row visited twice adds 0: the same value */
+        if (c->F[k] != 0.0) {
+            cat_hermite(c, c->xc[k], &e, idx, w);
+            for (i = 0; i < 4; ++i) {
+                b[idx[i]] += ex[idx[i]];
+                ex[idx[i]] = 0.0;
+            }
+        }
+    for (j = 0; j < c->nd; ++j)
+        if (c->slack[j]) {
+            b[c->dm[j]] += ex[c->dm[j]];
+            ex[c->dm[j]] = 0.0;
+            b[c->dc[j]] += ex[c->dc[j]];
+            ex[c->dc[j]] = 0.0;
         }
 }
 
-/* One row of the known right-hand side of (2) and of the forward sweep L y = b. */
-#define RHS_ROW(i) ((R[i] + c4h * Mv[i]) + ex[i])
+/* One row of the known right-hand side of (2) before its sparse forces: "+ 0.0" is the value
+ * of a row without any (it turns a -0.0 into +0.0, as adding a zero force does). */
+#define RHS_ROW(i) ((R[i] + c4h * Mv[i]) + 0.0)
+
+/* b = r_n (known part of (2)) and the forward sweep du = P^-1 b (band.c, twisted factor). */
+static void known_rhs_forward(pc_catenary *c, const step_slot *sl, double *b, double *du)
+{
+    const int n = c->n;
+    const double c4h = sl->c4h, *R = c->R, *Mv = c->Mv;
+    int i;
+    for (i = 0; i < n; ++i)
+        b[i] = RHS_ROW(i);
+    add_sparse_forces(c, b);
+    band_forward_from(&sl->f, b, du);
+}
 
 /* The end of a step: u, R = 2 f0 - 2 K u, M v at t_n+1 (K du = (K_eff du - c_M M du) / c_K,
  * M v_n+1 = (2/h) M du - M v_n, M du row by row from M's six nonzeros), the next step's known
@@ -516,10 +534,11 @@ static void update_and_forward(pc_catenary *c, const step_slot *sl, const double
 {
     const int n = c->n;
     const double aR = sl->aR, aM = sl->aM, c2h = sl->c2h, c4h = sl->c4h;
-    const double *restrict M6 = c->M6, *restrict ex = c->extra;
+    const double *restrict mtab = c->mtab;
+    const int *restrict mcls = c->mcls;
     double *restrict R = c->R, *restrict Mv = c->Mv, *restrict u = c->u;   /* distinct arrays */
     const pd2 vaR = pd2_set(aR, aR), vaM = pd2_set(aM, aM), vc2h = pd2_set(c2h, c2h);
-    const pd2 vc4h = pd2_set(c4h, c4h);
+    const pd2 vc4h = pd2_set(c4h, c4h), vzero = pd2_set(0.0, 0.0);
     int i, lo = 6 < n ? 6 : n, hi = n - 6 > lo ? n - 6 : lo;     /* even: w rows */
     for (i = 0; i < lo; ++i) {
         double md = mass_row(c, i, du);
@@ -529,7 +548,7 @@ static void update_and_forward(pc_catenary *c, const step_slot *sl, const double
         bn[i] = RHS_ROW(i);
     }
     for (i = lo; i < hi; i += 2) {      /* a w row and a theta row at once (the same du) */
-        const double *mp = M6 + (size_t)i * 6, *d0 = du + i;
+        const double *mp = mtab + (size_t)mcls[i >> 1] * 12, *d0 = du + i;
         pd2 md = PD2_ADD(PD2_ADD(PD2_ADD(PD2_MUL(pd2_load(mp), pd2_set(d0[-4], d0[-4])),
                                          PD2_MUL(pd2_load(mp + 2), pd2_set(d0[-3], d0[-3]))),
                                  PD2_ADD(PD2_MUL(pd2_load(mp + 4), pd2_set(d0[0], d0[0])),
@@ -539,7 +558,7 @@ static void update_and_forward(pc_catenary *c, const step_slot *sl, const double
         pd2 r = PD2_ADD(pd2_load(R + i), PD2_ADD(PD2_MUL(vaR, pd2_load(b + i)),
                                                  PD2_MUL(vaM, md)));
         pd2 mv = PD2_SUB(PD2_MUL(vc2h, md), pd2_load(Mv + i));
-        pd2 rhs = PD2_ADD(PD2_ADD(r, PD2_MUL(vc4h, mv)), pd2_load(ex + i));   /* RHS_ROW */
+        pd2 rhs = PD2_ADD(PD2_ADD(r, PD2_MUL(vc4h, mv)), vzero);   /* RHS_ROW */
         pd2_store(R + i, r);
         pd2_store(Mv + i, mv);
         pd2_store(u + i, PD2_ADD(pd2_load(u + i), pd2_load(d0)));
@@ -552,6 +571,7 @@ static void update_and_forward(pc_catenary *c, const step_slot *sl, const double
         u[i] += du[i];
         bn[i] = RHS_ROW(i);
     }
+    add_sparse_forces(c, bn);
     band_forward_from(&sl->f, bn, yn);
 }
 
@@ -572,10 +592,8 @@ static int advance(pc_catenary *c, double h, const double *xs, const double *zs,
     du = c->du;
     if (!(c->pre_valid && c->pre_slot == sl && c->pre_h == sl->h)) {
         /* r_n of (2): 2 f0 - 2 K u_n + (4/h) M v_n + sum F_k N_k(x_k,n) + B_S s_n (the sparse
-         * forces through ``extra``), formed in the forward sweep's pass */
-        sparse_forces(c, 1);
+         * forces added at their rows), before the forward sweep */
         known_rhs_forward(c, sl, b, du);               /* b = r_n, du = L^-1 r_n */
-        sparse_forces(c, 0);
     }
     c->pre_valid = 0;                                  /* b, du are consumed below */
     band_backward(&sl->f, du);                         /* du_r = K_eff^-1 r_n */
@@ -622,9 +640,7 @@ static int advance(pc_catenary *c, double h, const double *xs, const double *zs,
     }
     memcpy(c->slack, c->wslack, (size_t)(nd > 0 ? nd : 1));
     c->nslack = ns;
-    sparse_forces(c, 1);                               /* the next step's sparse forces */
-    update_and_forward(c, sl, b, du, c->bn, c->yn);
-    sparse_forces(c, 0);
+    update_and_forward(c, sl, b, du, c->bn, c->yn);   /* with the next step's sparse forces */
     c->b = c->bn;                                      /* the next step's b and L^-1 b */
     c->du = c->yn;
     c->bn = b;
