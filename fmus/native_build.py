@@ -106,6 +106,9 @@ NATIVE_FMUS = {
     "pantograph_lumped": NativeFmu(
         "pantograph_lumped", "fmus/native_fmu/pantograph_lumped_fmu.c",
         ("models/pantograph_lumped/native/lumped.c",), ("models/pantograph_lumped/native",)),
+    "vehicle_rigid": NativeFmu(
+        "vehicle_rigid", "fmus/native_fmu/vehicle_rigid_fmu.c",
+        ("models/vehicle_rigid/native/rigid.c",), ("models/vehicle_rigid/native",)),
 }
 if (ROOT / "fmus" / "native_fmu" / "catenary_fmu.c").is_file():
     NATIVE_FMUS["catenary"] = NativeFmu(

@@ -2,7 +2,9 @@
 
 - the project's plain C host (tests/crosstool/c_host/fmi2_host.c) run with an EMPTY environment
   (``env -i``: no PATH, no Python anywhere in reach): the native pantograph and catenary coupled
-  at x = 250 m (the host's one-pass initialization, then the head under a 30 N aerodynamic load);
+  at x = 250 m (the host's one-pass initialization, then the head under a 30 N aerodynamic load),
+  and the whole EN 50318 system of three native FMUs (the rigid vehicle carrying the pantograph
+  along the catenary at 250 km/h);
 - fmpy in this process, call for call the C host's algorithm (tests/crosstool/test_c_host.py);
 - libcosim (libcosimpy) on the SSP export of the EN 50318 case at 250 km/h with the native FMUs
   (shortened: from x = 200 m, 0.3 s), against our master's Jacobi run of the same system.
@@ -31,7 +33,7 @@ pytestmark = [pytest.mark.skipif(not sys.platform.startswith("linux"), reason="l
 @pytest.fixture(scope="module")
 def native() -> dict[str, Path]:
     from tests.native_fmus import native_fmu
-    return {n: native_fmu(n) for n in ("catenary", "pantograph_lumped")}
+    return {n: native_fmu(n) for n in ("catenary", "pantograph_lumped", "vehicle_rigid")}
 
 
 def _coupled_run(native, tmp_path, steps=400) -> Run:
@@ -57,6 +59,30 @@ def test_native_pair_in_c_host_with_empty_environment_equals_fmpy(
     assert np.array_equal(res.rows, ref)          # %.17g round-trips: the same bits
     F, z_head = ref[:, 1], ref[:, 3]
     assert np.ptp(F) > 10.0 and F.max() > 100.0 and np.ptp(z_head) > 1e-3   # a dynamic run
+
+
+def test_native_en50318_system_in_c_host_with_empty_environment_equals_fmpy(
+        c_host, native, tmp_path):  # noqa: F811
+    """vehicle_rigid -> x_pantograph (catenary), z_base, phi_base, y_base (pantograph): the EN
+    50318 case with no Python in any FMU and none in the host's environment."""
+    fmus = {"vehicle": unpack(native["vehicle_rigid"], tmp_path / "v"),
+            "pantograph": unpack(native["pantograph_lumped"], tmp_path / "p"),
+            "catenary": unpack(native["catenary"], tmp_path / "c")}
+    run = Run(fmus=fmus, sets=[("vehicle", "speed", 250.0 / 3.6), ("vehicle", "x0", 230.0)],
+              connections=by_name_connections(fmus),
+              outputs=[("vehicle", "x_pantograph"), ("catenary", "F_contact"),
+                       ("pantograph", "z_head"), ("catenary", "uplift_support_1")],
+              dt=2e-4, steps=1500)
+    assert ("vehicle", "x_pantograph", "catenary", "x_pantograph") in run.connections
+    assert ("vehicle", "z_base", "pantograph", "z_base") in run.connections
+    res = run_c_host(c_host, run, tmp_path / "host", env={})
+    assert res.rc == 0, res.stderr
+    assert "LOG [error]" not in res.stderr
+    ref = run_fmpy(run)
+    assert np.array_equal(res.rows, ref)
+    x, F = ref[:, 1], ref[:, 2]
+    assert x[-1] == pytest.approx(230.0 + 250.0 / 3.6 * 0.3, rel=1e-12)   # 0.3 s at 250 km/h
+    assert np.ptp(F) > 10.0 and F[-500:].min() > 50.0  # a dynamic run, the strip on the wire
 
 
 def test_bad_parameter_in_c_host_is_a_logged_error_and_a_clean_exit(
