@@ -5,8 +5,10 @@
 writable) unless it exists, and returns a ``ctypes.CDLL``. The
 digest covers the sources, the headers next to them, the compiler command and its flags, so an
 edited source is rebuilt and an unchanged one is loaded as is. The compiler is ``$CC`` if set,
-else ``gcc``, else ``cc``; none found, or a failed compilation, raises ``NativeBuildError`` with
-the command and the compiler's message.
+else ``gcc``, else ``cc``, else zig's C compiler from the ``ziglang`` package (a project
+dependency, so a machine without a C compiler, e.g. Windows, still builds the cores); none
+found, or a failed compilation, raises ``NativeBuildError`` with the command and the compiler's
+message.
 
 Used by the model cores that have a C implementation (catenary_fe.native_core, ...). Stdlib only;
 relative imports only (models/ is copied into FMUs under another package name).
@@ -40,8 +42,23 @@ def _suffix() -> str:
     return ".so"
 
 
+# zig cc (clang) only: its superword vectoriser lengthens the band sweeps' dependent chain
+# (docs/performance.md); it never changes a result
+ZIG_FLAGS = ("-fno-slp-vectorize",)
+
+
+def zig_compiler() -> list[str] | None:
+    """``python -m ziglang cc`` if the ziglang package is installed, else None."""
+    import importlib.util
+    try:
+        found = importlib.util.find_spec("ziglang") is not None
+    except (ImportError, ValueError):
+        found = False
+    return [sys.executable, "-m", "ziglang", "cc", *ZIG_FLAGS] if found else None
+
+
 def compiler() -> list[str]:
-    """The compiler command: ``$CC`` (may hold arguments), else gcc, else cc."""
+    """The compiler command: ``$CC`` (may hold arguments), else gcc, else cc, else zig cc."""
     env = os.environ.get("CC", "").strip()
     if env:
         cmd = shlex.split(env)
@@ -51,8 +68,11 @@ def compiler() -> list[str]:
     for name in ("gcc", "cc"):
         if shutil.which(name):
             return [name]
-    raise NativeBuildError("no C compiler found (set $CC or install gcc): the native cores "
-                           "are compiled on first use")
+    zig = zig_compiler()
+    if zig:
+        return zig
+    raise NativeBuildError("no C compiler found (set $CC, install gcc, or install the Python "
+                           "package ziglang): the native cores are compiled on first use")
 
 
 def library_path(sources: Sequence[str | Path], name: str) -> tuple[Path, list[str]]:
@@ -122,4 +142,4 @@ def load_library(sources: Sequence[str | Path], name: str) -> ctypes.CDLL:
     return lib
 
 
-__all__ = ["NativeBuildError", "load_library", "library_path", "compiler"]
+__all__ = ["NativeBuildError", "load_library", "library_path", "compiler", "zig_compiler"]

@@ -40,3 +40,24 @@ def test_missing_compiler_and_broken_source_are_named(tmp_path, monkeypatch):
     monkeypatch.setenv("CC", "no-such-compiler-here")
     with pytest.raises(NativeBuildError, match=r"\$CC = 'no-such-compiler-here' was not found"):
         load_library([_source(tmp_path, "x")], "twice")
+
+
+def test_without_gcc_or_cc_zig_from_the_ziglang_package_builds_the_core(tmp_path, monkeypatch):
+    """A machine without a C compiler on PATH (Windows, a slim container) still builds the cores
+    in process: zig cc from the ziglang package, a project dependency."""
+    import shutil
+    from models.common import native_lib
+    if native_lib.zig_compiler() is None:
+        pytest.skip("ziglang not installed")
+    monkeypatch.delenv("CC", raising=False)
+    real_which = shutil.which
+    monkeypatch.setattr(native_lib.shutil, "which",
+                        lambda name, *a, **k: None if name in ("gcc", "cc") else real_which(name))
+    assert native_lib.compiler()[1:4] == ["-m", "ziglang", "cc"]
+    src = _source(tmp_path, "2.5 * x")
+    lib = load_library([src], "twice_zig")
+    lib.twice.restype, lib.twice.argtypes = ctypes.c_double, [ctypes.c_double]
+    assert lib.twice(4.0) == 10.0
+    monkeypatch.setattr(native_lib, "zig_compiler", lambda: None)   # and with nothing at all
+    with pytest.raises(NativeBuildError, match="no C compiler found .*ziglang"):
+        load_library([_source(tmp_path, "x")], "none")
