@@ -65,21 +65,17 @@ VEHICLE_TRACK = (
 )
 
 #: the rigid vehicle on a perfect track (native FMU vehicle_rigid): vehicle_track's outputs, same
-#: names, order and units, so a scenario swaps one for the other
-VEHICLE_RIGID = (
-    Port("x_pantograph", "output", "m", "Position of the pantograph along the track"),
-    Port("v_train", "output", "m/s", "Train speed"),
-    Port("z_base", "output", "m", "Height of the pantograph frame mount above top of rail "
-                                  "(h_roof: rigid vehicle on a perfect track)"),
-    Port("phi_base", "output", "rad", "Roll tilt of the car body at the mount (0: rigid vehicle "
-                                      "on a perfect track)"),
-    Port("y_base", "output", "m", "Lateral displacement of the mount (0: rigid vehicle on a "
-                                  "perfect track)"),
-    Port("z_irr_left", "output", "m", "Left rail height under the leading wheelset (0: perfect "
-                                      "track)"),
-    Port("z_irr_right", "output", "m", "Right rail height under the leading wheelset (0: "
-                                       "perfect track)"),
-)
+#: names, order and units (a scenario swaps one for the other), described as what they are there
+_RIGID = {
+    "z_base": "Height of the pantograph frame mount above top of rail (h_roof: rigid vehicle "
+              "on a perfect track)",
+    "phi_base": "Roll tilt of the car body at the mount (0: rigid vehicle on a perfect track)",
+    "y_base": "Lateral displacement of the mount (0: rigid vehicle on a perfect track)",
+    "z_irr_left": "Left rail height under the leading wheelset (0: perfect track)",
+    "z_irr_right": "Right rail height under the leading wheelset (0: perfect track)",
+}
+VEHICLE_RIGID = tuple(replace(p, description=_RIGID.get(p.name, p.description))
+                      for p in VEHICLE_TRACK)
 
 OSCILLATOR_MASS = (
     Port("Fc", "input", "N", "Coupling force acting on mass 1", start=0.0),

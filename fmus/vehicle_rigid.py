@@ -9,6 +9,7 @@ bits. No physics here: the port table and a factory.
 """
 from . import ports
 from .slave_base import FmuSpec, Parameter
+from .vehicle_track import MOTION_PARAMETERS
 
 SPEC = FmuSpec(
     name="vehicle_rigid",
@@ -18,15 +19,11 @@ SPEC = FmuSpec(
                 "same outputs as vehicle_track",
     ports=ports.VEHICLE_RIGID,
     parameters=(
-        Parameter("speed", 160.0 / 3.6, "Train speed at the start (>= 0)", "m/s"),
-        Parameter("acceleration", 0.0, "Constant acceleration of the optional speed ramp "
-                                       "(0: constant speed)", "m/s2"),
-        Parameter("speed_target", 160.0 / 3.6, "Speed at which the ramp ends", "m/s"),
-        Parameter("accel_start", 0.0, "Time after the start when the ramp begins", "s"),
-        Parameter("x0", 0.0, "Pantograph position along the track at the start time", "m"),
+        *MOTION_PARAMETERS,
         Parameter("h_roof", 3.9, "Height of the mount above top of rail (> 0)", "m"),
     ),
     models=("vehicle_rigid",),
+    wrappers=("vehicle_track",),
     default_step=1.0e-3,
 )
 

@@ -7,6 +7,16 @@ whose values the defaults below repeat.
 from . import ports
 from .slave_base import FmuSpec, Parameter
 
+#: the train's motion (the speed profile), shared with the rigid vehicle (fmus/vehicle_rigid.py)
+MOTION_PARAMETERS = (
+    Parameter("speed", 160.0 / 3.6, "Train speed at the start (>= 0)", "m/s"),
+    Parameter("acceleration", 0.0, "Constant acceleration of the optional speed ramp "
+                                   "(0: constant speed)", "m/s2"),
+    Parameter("speed_target", 160.0 / 3.6, "Speed at which the ramp ends", "m/s"),
+    Parameter("accel_start", 0.0, "Time after the start when the ramp begins", "s"),
+    Parameter("x0", 0.0, "Pantograph position along the track at the start time", "m"),
+)
+
 SPEC = FmuSpec(
     name="vehicle_track",
     description="Rail vehicle (car body + 2 bogies, 18 DOF, two-stage suspension) over ERRI B176 "
@@ -15,12 +25,7 @@ SPEC = FmuSpec(
     ports=ports.VEHICLE_TRACK,
     parameters=(
         Parameter("config_file", "", "Vehicle-track data file (TOML); empty: built-in study data"),
-        Parameter("speed", 160.0 / 3.6, "Train speed at the start (>= 0)", "m/s"),
-        Parameter("acceleration", 0.0, "Constant acceleration of the optional speed ramp "
-                                       "(0: constant speed)", "m/s2"),
-        Parameter("speed_target", 160.0 / 3.6, "Speed at which the ramp ends", "m/s"),
-        Parameter("accel_start", 0.0, "Time after the start when the ramp begins", "s"),
-        Parameter("x0", 0.0, "Pantograph position along the track at the start time", "m"),
+        *MOTION_PARAMETERS,
         Parameter("track_quality", "medium", "ERRI B176 level: good, medium, poor or custom"),
         Parameter("A_custom", 4.1e-7, "Spectrum amplitude A for track_quality = custom", "m.rad"),
         Parameter("seed", 1, "Seed of the random phases (numpy PCG64)"),
