@@ -60,6 +60,11 @@ static inline void pd2_store(double *p, pd2 v) { memcpy(p, &v, sizeof v); }
 #define PD2_SUB(a, b) ((a) - (b))
 #define PD2_LO(v) ((v)[0])
 #define PD2_HI(v) ((v)[1])
+#if defined(__clang__)
+#define PD2_SWAP(v) __builtin_shufflevector((v), (v), 1, 0)
+#else
+#define PD2_SWAP(v) __builtin_shuffle((v), (__attribute__((vector_size(16))) long long){1, 0})
+#endif
 #else
 typedef struct { double lo, hi; } pd2;
 static inline pd2 pd2_set(double a, double b) { pd2 v; v.lo = a; v.hi = b; return v; }
@@ -73,6 +78,7 @@ static inline pd2 pd2_sub(pd2 a, pd2 b) { return pd2_set(a.lo - b.lo, a.hi - b.h
 #define PD2_SUB(a, b) pd2_sub(a, b)
 #define PD2_LO(v) ((v).lo)
 #define PD2_HI(v) ((v).hi)
+#define PD2_SWAP(v) pd2_set((v).hi, (v).lo)
 #endif
 
 #endif

@@ -154,7 +154,12 @@ struct pc_catenary {
  * (i % 2 == 0) and a theta DOF (i % 2 == 1). */
 extern const int M_OFFSETS[2][6];
 #define M6_PAIR(c, i) ((c)->mtab + (size_t)(c)->mcls[(i) >> 1] * 12)
-#define M6_VAL(c, i, k) (M6_PAIR(c, i)[2 * (size_t)(k) + (size_t)((i) & 1)])
+/* Within a pair, the nonzeros k = 2q, 2q+1 of the w row (lane 0) and the theta row (lane 1),
+ * both multiplying du[i + M_OFFSETS[0][2q]] and du[i + M_OFFSETS[0][2q+1]] (the same two DOFs),
+ * are stored as two two-double vectors: A = (M_w,2q, M_theta,2q+1) and A' = (M_w,2q+1,
+ * M_theta,2q), so that A d + A' swap(d) of d = (du_2q, du_2q+1) gives both rows' two terms. */
+#define M6_POS(k, lane) (4 * ((k) >> 1) + (((k) & 1) ? ((lane) ? 1 : 2) : ((lane) ? 3 : 0)))
+#define M6_VAL(c, i, k) (M6_PAIR(c, i)[M6_POS(k, (i) & 1)])
 
 /* band.c */
 int band_factor_alloc(band_factor *f, int n);

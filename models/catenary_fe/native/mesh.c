@@ -288,7 +288,8 @@ static void assemble_wire(pc_catenary *c, int comp, double EI, double T, double 
     }
 }
 
-/* The distinct row pairs of M's six-nonzero rows m6 (12 values per pair of rows i, i+1, i even)
+/* The distinct row pairs of M's six-nonzero rows m6 (12 values per pair of rows i, i+1, i even,
+ * at M6_POS)
  * into c->mtab, and each pair's index into c->mcls: a hash of the values' bits (open
  * addressing), equal pairs found by memcmp, so each pair keeps its exact values. */
 static int mass_row_pairs(pc_catenary *c, const double *m6)
@@ -512,7 +513,7 @@ int cat_build(pc_catenary *c, char *err, size_t es)
         for (k = 0; k < 6; ++k) {
             int off = M_OFFSETS[i % 2][k];
             double a = (i + off >= 0 && i + off < n) ? row[BW + off] : 0.0;
-            m6[(size_t)(i & ~1) * 6 + 2 * (size_t)k + (size_t)(i & 1)] = a;
+            m6[(size_t)(i & ~1) * 6 + M6_POS(k, i & 1)] = a;
             kept += fabs(a);
         }
         if (kept != sum) {

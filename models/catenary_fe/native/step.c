@@ -549,12 +549,15 @@ static void update_and_forward(pc_catenary *c, const step_slot *sl, const double
     }
     for (i = lo; i < hi; i += 2) {      /* a w row and a theta row at once (the same du) */
         const double *mp = mtab + (size_t)mcls[i >> 1] * 12, *d0 = du + i;
-        pd2 md = PD2_ADD(PD2_ADD(PD2_ADD(PD2_MUL(pd2_load(mp), pd2_set(d0[-4], d0[-4])),
-                                         PD2_MUL(pd2_load(mp + 2), pd2_set(d0[-3], d0[-3]))),
-                                 PD2_ADD(PD2_MUL(pd2_load(mp + 4), pd2_set(d0[0], d0[0])),
-                                         PD2_MUL(pd2_load(mp + 6), pd2_set(d0[1], d0[1])))),
-                         PD2_ADD(PD2_MUL(pd2_load(mp + 8), pd2_set(d0[4], d0[4])),
-                                 PD2_MUL(pd2_load(mp + 10), pd2_set(d0[5], d0[5]))));
+        /* (M du) of both rows: per DOF pair d = (du_2q, du_2q+1), A d + A' swap(d) (M6_POS);
+         * each lane sums the same two products as the row's scalar sum (a + b = b + a) */
+        pd2 d1 = pd2_load(d0 - 4), d2 = pd2_load(d0), d3 = pd2_load(d0 + 4);
+        pd2 md = PD2_ADD(PD2_ADD(PD2_ADD(PD2_MUL(pd2_load(mp), d1),
+                                         PD2_MUL(pd2_load(mp + 2), PD2_SWAP(d1))),
+                                 PD2_ADD(PD2_MUL(pd2_load(mp + 4), d2),
+                                         PD2_MUL(pd2_load(mp + 6), PD2_SWAP(d2)))),
+                         PD2_ADD(PD2_MUL(pd2_load(mp + 8), d3),
+                                 PD2_MUL(pd2_load(mp + 10), PD2_SWAP(d3))));
         pd2 r = PD2_ADD(pd2_load(R + i), PD2_ADD(PD2_MUL(vaR, pd2_load(b + i)),
                                                  PD2_MUL(vaM, md)));
         pd2 mv = PD2_SUB(PD2_MUL(vc2h, md), pd2_load(Mv + i));
