@@ -125,7 +125,8 @@ class FloorSolve:
         import ctypes
         import tempfile
         p = load()
-        lib_path = Path(tempfile.mkdtemp(prefix="pcosim_floor_")) / "floor_solve.so"
+        self._tmp = tempfile.TemporaryDirectory(prefix="pcosim_floor_")   # removed with self
+        lib_path = Path(self._tmp.name) / "floor_solve.so"
         subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", "-o", str(lib_path),
                         str(ROOT / "bench" / "floor_solve.c")], check=True)
         self.lib = ctypes.CDLL(str(lib_path))
