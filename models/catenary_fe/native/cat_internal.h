@@ -112,7 +112,6 @@ struct pc_catenary {
      * over M reads 4 bytes per two rows instead of 96 */
     double *mtab;
     int *mcls;
-    int n_mcls;
     double *fg, *fpre, *f0, *f0x2, *u0;
     double *length, *tension0, *e0, *target;
     band_factor fK;        /* static factor (all droppers taut) */

@@ -326,7 +326,6 @@ static int mass_row_pairs(pc_catenary *c, const double *m6)
         c->mcls[p] = slot[q];
     }
     free(slot);
-    c->n_mcls = nc;
     {
         double *t = realloc(c->mtab, (size_t)(nc > 0 ? nc : 1) * 12 * sizeof(double));
         if (t)

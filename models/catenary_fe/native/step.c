@@ -472,40 +472,35 @@ static double mass_row(const pc_catenary *c, int i, const double *x)
     return s;
 }
 
-/* The sparse known forces of r_n (F_k N_k(x_k) and B_S s of the state) added to b at their
- * rows. Each row's forces are summed first (in ``extra``, zero again afterwards) and added to
- * b once: the same operations as adding the vector ``extra`` to every row, without the pass. */
-static void add_sparse_forces(pc_catenary *c, double *b)
+/* The rows of the sparse known forces of r_n (F_k N_k(x_k) and B_S s of the state): b = NULL
+ * sums each row's forces into ``extra``; else adds ``extra`` to b at those rows and zeroes it
+ * (a row visited twice then adds 0: the same value). */
+static void sparse_force_rows(pc_catenary *c, double *b)
 {
     double *ex = c->extra;
     int i, j, k, e, idx[4];
     double w[4];
+#define SPARSE_ROW(r, f) do { if (b) { b[r] += ex[r]; ex[r] = 0.0; } else ex[r] += (f); } while (0)
     for (k = 0; k < c->m; ++k)
         if (c->F[k] != 0.0) {
             cat_hermite(c, c->xc[k], &e, idx, w);
             for (i = 0; i < 4; ++i)
-                ex[idx[i]] += c->F[k] * w[i];
+                SPARSE_ROW(idx[i], c->F[k] * w[i]);
         }
     for (j = 0; j < c->nd; ++j)
         if (c->slack[j]) {
-            ex[c->dm[j]] += c->s[j];
-            ex[c->dc[j]] -= c->s[j];
+            SPARSE_ROW(c->dm[j], c->s[j]);
+            SPARSE_ROW(c->dc[j], -c->s[j]);
         }
-    for (k = 0; k < c->m; ++k)              /* a row visited twice adds 0: the same value */
-        if (c->F[k] != 0.0) {
-            cat_hermite(c, c->xc[k], &e, idx, w);
-            for (i = 0; i < 4; ++i) {
-                b[idx[i]] += ex[idx[i]];
-                ex[idx[i]] = 0.0;
-            }
-        }
-    for (j = 0; j < c->nd; ++j)
-        if (c->slack[j]) {
-            b[c->dm[j]] += ex[c->dm[j]];
-            ex[c->dm[j]] = 0.0;
-            b[c->dc[j]] += ex[c->dc[j]];
-            ex[c->dc[j]] = 0.0;
-        }
+#undef SPARSE_ROW
+}
+
+/* The sparse known forces added to b at their rows: each row's forces summed first, then added
+ * once: the same operations as adding the vector ``extra`` to every row, without the pass. */
+static void add_sparse_forces(pc_catenary *c, double *b)
+{
+    sparse_force_rows(c, NULL);
+    sparse_force_rows(c, b);
 }
 
 /* One row of the known right-hand side of (2) before its sparse forces: "+ 0.0" is the value
