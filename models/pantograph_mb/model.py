@@ -584,10 +584,8 @@ class PantographMBModel:
         differs from a never-saved one by the same round-off.)
         """
         state = _copy_state(self._snapshot())
-        self.set_state(state)
-        return {k: (v.copy() if isinstance(v, np.ndarray) else
-                    [a.copy() for a in v] if k == "system" else
-                    list(v) if isinstance(v, list) else v) for k, v in state.items()}
+        self.set_state(state)        # (it keeps its own copy: ``state`` is the caller's alone)
+        return state
 
     def set_state(self, state: dict) -> None:
         """Restore ``get_state`` exactly: the saved state becomes the initial configuration,
