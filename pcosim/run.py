@@ -30,11 +30,15 @@ class SeriesRecorder:
         self.names = list(exe.record_names)
         self._block = np.empty((4096, 1 + len(self.names)))
 
+    def _reserve(self, k: int) -> None:
+        """Room for k more rows (the block doubled until they fit)."""
+        while self._rows + k > len(self._block):
+            import numpy as np
+            self._block = np.concatenate([self._block, np.empty_like(self._block)])
+
     def record(self, t: float, values) -> None:
         if self._n % self.every == 0:
-            if self._rows == len(self._block):
-                import numpy as np
-                self._block = np.concatenate([self._block, np.empty_like(self._block)])
+            self._reserve(1)
             row = self._block[self._rows]
             row[0] = t
             row[1:] = values
@@ -48,9 +52,7 @@ class SeriesRecorder:
         self._n += len(times)
         t, r = times[first::self.every], rows[first::self.every]
         k = len(t)
-        while self._rows + k > len(self._block):
-            import numpy as np
-            self._block = np.concatenate([self._block, np.empty_like(self._block)])
+        self._reserve(k)
         self._block[self._rows:self._rows + k, 0] = t
         self._block[self._rows:self._rows + k, 1:] = r
         self._rows += k
