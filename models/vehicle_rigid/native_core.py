@@ -55,12 +55,6 @@ def library() -> C.CDLL:
     return _lib
 
 
-def default_params() -> dict[str, float]:
-    """The C core's defaults (160 km/h, no ramp, x0 = 0, h_roof = 3.9 m)."""
-    p = library().rv_default_params()
-    return {n: getattr(p, n) for n in PARAMETERS}
-
-
 class NativeRigidVehicle:
     """The C core behind the vehicle port contract (core protocol of models/README.md)."""
 
